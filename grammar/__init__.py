@@ -1,0 +1,1 @@
+# Makes the grammar folder installable as the resource package `tal.grammar`.
