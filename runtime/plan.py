@@ -1,0 +1,337 @@
+"""The robot-level plan: primitives as frozen dataclasses, with a text and a JSON form.
+
+A plan is what the planner makes of a TAL program (thesis Fig 2.4: fetch,
+grasp, orient and position, mate, release, retract) and what the executor
+runs on a cell — the MuJoCo simulation or the serial SIR-1 + FS6-120A.
+
+Conventions
+  * Lengths mm, angles degrees, forces N, torques N·m, speeds mm/s, times s.
+  * A wrist pose is (x, y, z, roll, pitch) of the wrist frame {W} in the base
+    frame {B} (§4.2), the SIR-1's 5-DOF hand orientation (eq. 4.30–4.32, γ = 0).
+  * Moves to a presented part are planned on its nominal pose; `grant` names
+    the part whose GNT(POSOBJ) (§6) corrects them at run time.
+  * Directions are unit vectors in {B}. Mating primitives work in the frame of
+    the assembly side {H} (z out of the hole or face).
+  * Every primitive carries `line`, the source line of its instruction.
+  * Floats are kept to 3 decimals (1 µm, 0.001°, 1 mN), so the text form
+    round-trips exactly.
+
+Text form, one primitive a line:
+    L2 INSERT obj=PEG3 peg_side=PEG3_SIDE1 hole_side=BLOCKS_SIDE4 depth_mm=20.000 ...
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from dataclasses import dataclass, field, fields
+from typing import ClassVar, get_type_hints
+
+PLAN_FORMAT = 1
+
+
+def _q(x: float) -> float:
+    return round(float(x), 3) + 0.0   # + 0.0 turns -0.0 into 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Primitive:
+    KIND: ClassVar[str] = ""
+    line: int
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) or (isinstance(v, int) and f.type in ("float",)):
+                object.__setattr__(self, f.name, _q(v))
+            elif isinstance(v, (tuple, list)) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v) and "float" in str(f.type):
+                object.__setattr__(self, f.name, tuple(_q(x) for x in v))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Request(Primitive):
+    """REQ(OBJNAME) to the object presentation system; waits for GNT(POSOBJ) (§6)."""
+    KIND: ClassVar[str] = "REQUEST"
+    obj: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class MoveFree(Primitive):
+    """Point-to-point motion of the wrist to a pose, no contact expected."""
+    KIND: ClassVar[str] = "MOVE_FREE"
+    wrist: tuple[float, float, float, float, float]
+    speed_mm_s: float
+    grant: str = ""          # a presented part whose granted pose corrects this target
+    why: str = ""            # approach | grasp | lift | transfer | position | retract | away
+
+
+@dataclass(frozen=True, kw_only=True)
+class MoveGuarded(Primitive):
+    """Straight motion along `direction` until a contact force or the distance (guarded move)."""
+    KIND: ClassVar[str] = "MOVE_GUARDED"
+    direction: tuple[float, float, float]
+    distance_mm: float
+    speed_mm_s: float
+    stop_force_n: float
+    contact: bool = True     # True: contact is expected before the distance ends
+    why: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Grasp(Primitive):
+    KIND: ClassVar[str] = "GRASP"
+    obj: str
+    width_mm: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Release(Primitive):
+    KIND: ClassVar[str] = "RELEASE"
+    obj: str
+    width_mm: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Insert(Primitive):
+    """Force-controlled peg-in-hole mating (§5.3.3), thresholds from Whitney (eq. 3.3–3.4)."""
+    KIND: ClassVar[str] = "INSERT"
+    obj: str
+    peg_side: str
+    hole_side: str
+    depth_mm: float
+    speed_mm_s: float
+    fz_th1_n: float          # jamming / build-up threshold on Fz
+    fz_th2_n: float          # Fz below which the descent resumes
+    fx_th_n: float
+    fy_th_n: float
+    mx_th_nm: float
+    my_th_nm: float
+    max_rep: int
+    timeout_s: float         # TOUT (§6): MATFAIL when exceeded
+    force_limit_n: float     # stop at once beyond this |F| (instruction bound or sensor range)
+    torque_limit_nm: float
+    strategy: str = "auto"
+    pins: int = 1            # MULT_PEG_IN_HOLE: pins entering together
+
+
+@dataclass(frozen=True, kw_only=True)
+class Twist(Primitive):
+    """Rotate the held part about the approach axis while pushing (bayonet, PUSH_TWIST)."""
+    KIND: ClassVar[str] = "TWIST"
+    obj: str
+    angle_deg: float
+    push_force_n: float
+    torque_limit_nm: float
+    timeout_s: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Screw(Primitive):
+    """Drive a thread: roll turns with axial feed = pitch per turn, until the torque (SCREW)."""
+    KIND: ClassVar[str] = "SCREW"
+    obj: str
+    hole_side: str
+    turns: float
+    pitch_mm: float
+    torque_nm: float
+    push_force_n: float
+    timeout_s: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Press(Primitive):
+    """Push along `direction` until `force_n` or `distance_mm` (press fit, crimp, hold in place)."""
+    KIND: ClassVar[str] = "PRESS"
+    direction: tuple[float, float, float]
+    distance_mm: float
+    force_n: float
+    speed_mm_s: float
+    timeout_s: float
+    why: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Pull(Primitive):
+    """Extract the held part along `direction`, never pulling harder than `force_limit_n`."""
+    KIND: ClassVar[str] = "PULL"
+    obj: str
+    direction: tuple[float, float, float]
+    distance_mm: float
+    force_limit_n: float
+    speed_mm_s: float
+    timeout_s: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Flip(Primitive):
+    """Turn the held part over (regrasp at the flip station of the cell)."""
+    KIND: ClassVar[str] = "FLIP"
+    obj: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class Dwell(Primitive):
+    """Hold still, e.g. while a weld or solder joint is made, or a crimp sets."""
+    KIND: ClassVar[str] = "DWELL"
+    seconds: float
+    action: str = "hold"     # hold | weld | crimp
+
+
+@dataclass(frozen=True, kw_only=True)
+class Mated(Primitive):
+    """Bookkeeping: the task's relation now holds (the part joins or leaves the assembly)."""
+    KIND: ClassVar[str] = "MATED"
+    obj: str
+    side: str
+    relation: str
+    asm_side: str
+
+
+PRIMITIVES: dict[str, type[Primitive]] = {c.KIND: c for c in (
+    Request, MoveFree, MoveGuarded, Grasp, Release, Insert, Twist, Screw, Press, Pull, Flip, Dwell, Mated)}
+
+
+@dataclass(frozen=True)
+class Step:
+    """An instruction of the program and the primitives it expands to."""
+    line: int
+    source: str
+    primitives: tuple[Primitive, ...]
+
+
+@dataclass(frozen=True)
+class Plan:
+    cell: str                       # the cell model's name
+    cell_path: str                  # as given to the compiler
+    steps: tuple[Step, ...] = ()
+
+    @property
+    def primitives(self) -> list[Primitive]:
+        return [p for s in self.steps for p in s.primitives]
+
+
+# ---------------------------------------------------------------- text form
+
+_WORD = re.compile(r"[A-Za-z0-9_.:+-]+")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, tuple):
+        return "[" + ",".join(_fmt(x) for x in v) + "]"
+    s = str(v)
+    return s if s and _WORD.fullmatch(s) else json.dumps(s)
+
+
+def primitive_text(p: Primitive) -> str:
+    parts = [f"L{p.line}", p.KIND]
+    for f in fields(p):
+        if f.name == "line":
+            continue
+        parts.append(f"{f.name}={_fmt(getattr(p, f.name))}")
+    return " ".join(parts)
+
+
+def to_text(plan: Plan) -> str:
+    out = [f"# TAL plan, format {PLAN_FORMAT}", f"# cell: {plan.cell} ({plan.cell_path})"]
+    for s in plan.steps:
+        out.append("")
+        out.append(f"# line {s.line}: {s.source}")
+        out.extend(primitive_text(p) for p in s.primitives)
+    return "\n".join(out) + "\n"
+
+
+class PlanFormatError(ValueError):
+    pass
+
+
+_TOKEN = re.compile(r'(\w+)=("(?:[^"\\]|\\.)*"|\[[^\]]*\]|\S+)')
+
+
+def _parse_value(raw: str, typ):
+    t = str(typ)
+    if raw.startswith('"'):
+        return json.loads(raw)
+    if raw.startswith("["):
+        inner = raw[1:-1].strip()
+        return tuple(float(x) for x in inner.split(",")) if inner else ()
+    if "bool" in t:
+        return raw == "true"
+    if t in ("int", "<class 'int'>"):
+        return int(raw)
+    if t in ("float", "<class 'float'>"):
+        return float(raw)
+    return raw
+
+
+def parse_primitive(line: str) -> Primitive:
+    m = re.match(r"L(\d+)\s+(\w+)\s*(.*)$", line.strip())
+    if not m:
+        raise PlanFormatError(f"not a plan line: {line!r}")
+    kind = m.group(2)
+    cls = PRIMITIVES.get(kind)
+    if cls is None:
+        raise PlanFormatError(f"unknown primitive {kind}")
+    hints = {f.name: f.type for f in fields(cls)}
+    kw = {"line": int(m.group(1))}
+    for key, raw in _TOKEN.findall(m.group(3)):
+        if key not in hints:
+            raise PlanFormatError(f"{kind} has no field {key}")
+        kw[key] = _parse_value(raw, hints[key])
+    try:
+        return cls(**kw)
+    except TypeError as exc:
+        raise PlanFormatError(f"{kind}: {exc}") from None
+
+
+def from_text(text: str) -> Plan:
+    cell, cell_path, steps = "", "", []
+    cur_line, cur_src, prims = None, "", []
+    for raw in text.splitlines():
+        s = raw.strip()
+        if not s:
+            continue
+        if s.startswith("# cell:"):
+            m = re.match(r"# cell: (.*) \((.*)\)$", s)
+            cell, cell_path = (m.group(1), m.group(2)) if m else (s[7:].strip(), "")
+        elif s.startswith("# line "):
+            if cur_line is not None:
+                steps.append(Step(cur_line, cur_src, tuple(prims)))
+            m = re.match(r"# line (\d+): (.*)$", s)
+            cur_line, cur_src, prims = int(m.group(1)), m.group(2), []
+        elif s.startswith("#"):
+            continue
+        else:
+            prims.append(parse_primitive(s))
+    if cur_line is not None:
+        steps.append(Step(cur_line, cur_src, tuple(prims)))
+    return Plan(cell, cell_path, tuple(steps))
+
+
+# ---------------------------------------------------------------- JSON form
+
+def to_json(plan: Plan) -> dict:
+    return {
+        "format": PLAN_FORMAT, "cell": plan.cell, "cell_path": plan.cell_path,
+        "steps": [{"line": s.line, "source": s.source,
+                   "primitives": [{"kind": p.KIND, **{f.name: (list(v) if isinstance(v := getattr(p, f.name), tuple) else v)
+                                                      for f in fields(p)}} for p in s.primitives]}
+                  for s in plan.steps],
+    }
+
+
+def from_json(data: dict) -> Plan:
+    steps = []
+    for s in data["steps"]:
+        prims = []
+        for d in s["primitives"]:
+            d = dict(d)
+            cls = PRIMITIVES[d.pop("kind")]
+            prims.append(cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}))
+        steps.append(Step(s["line"], s["source"], tuple(prims)))
+    return Plan(data["cell"], data["cell_path"], tuple(steps))
