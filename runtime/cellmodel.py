@@ -104,6 +104,15 @@ class Defaults:
     timeout_s: float               # TOUT of §6 when TIMEOUT is not given
     max_rep: int                   # repetitions of the correction loop (Appendix G: 3)
     max_depth_mm: float            # insertion depth cap (§5.4.1: 20 mm)
+    approach_mm: float             # least free-space clearance above a target before contact motion
+    angular_error_deg: float       # expected tilt at the start of mating (§5.2), for Whitney's thresholds
+    press_force_n: float           # FORCE_FIT / PEG_RETAIN / CRIP_SHT force without FORCETHR
+    contact_force_n: float         # guarded placing: the contact force that ends the motion
+    force_limit_n: float           # stop at once beyond this force (safety, any verb)
+    torque_limit_nm: float         # stop at once beyond this torque
+    screw_torque_nm: float         # SCREW tightening torque without TORQTHR
+    weld_time_s: float             # WELD_SOLD hold time without DWELL
+    crimp_time_s: float            # CRIP_SHT hold time without DWELL
 
 
 @dataclass(frozen=True)
@@ -321,7 +330,9 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
     T_C_B = r.frame(ft, "T_C_B", "frames")
 
     dt = r.table(data, "defaults", "", required=False)
-    r.known(dt, "defaults", {"insertion_force", "speed", "guarded_speed", "timeout", "max_rep", "max_depth"})
+    r.known(dt, "defaults", {"insertion_force", "speed", "guarded_speed", "timeout", "max_rep", "max_depth", "approach",
+                             "angular_error", "press_force", "contact_force", "force_limit", "torque_limit",
+                             "screw_torque", "weld_time", "crimp_time"})
     max_rep = dt.get("max_rep", 3)
     if not isinstance(max_rep, int) or isinstance(max_rep, bool) or max_rep < 1:
         r.fail("defaults.max_rep", "must be a whole number ≥ 1")
@@ -332,9 +343,24 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
         timeout_s=r.number(dt, "timeout", "defaults", "time", 60.0, positive=True),
         max_rep=max_rep,
         max_depth_mm=r.number(dt, "max_depth", "defaults", "length", 20.0, positive=True),
+        approach_mm=r.number(dt, "approach", "defaults", "length", 20.0, positive=True),
+        angular_error_deg=r.number(dt, "angular_error", "defaults", "angle", 1.0, positive=True),
+        press_force_n=r.number(dt, "press_force", "defaults", "force", 50.0, positive=True),
+        contact_force_n=r.number(dt, "contact_force", "defaults", "force", 5.0, positive=True),
+        force_limit_n=r.number(dt, "force_limit", "defaults", "force", 100.0, positive=True),
+        torque_limit_nm=r.number(dt, "torque_limit", "defaults", "torque", 2.0, positive=True),
+        screw_torque_nm=r.number(dt, "screw_torque", "defaults", "torque", 1.0, positive=True),
+        weld_time_s=r.number(dt, "weld_time", "defaults", "time", 2.0, positive=True),
+        crimp_time_s=r.number(dt, "crimp_time", "defaults", "time", 0.5, positive=True),
     )
-    if defaults.insertion_force_n > sensor.force_range_n:
-        r.fail("defaults.insertion_force", f"{defaults.insertion_force_n:g} N is beyond the sensor's range of {sensor.force_range_n:g} N")
+    for key, value, limit, unit in (("insertion_force", defaults.insertion_force_n, sensor.force_range_n, "N"),
+                                    ("press_force", defaults.press_force_n, sensor.force_range_n, "N"),
+                                    ("contact_force", defaults.contact_force_n, sensor.force_range_n, "N"),
+                                    ("force_limit", defaults.force_limit_n, sensor.force_range_n, "N"),
+                                    ("torque_limit", defaults.torque_limit_nm, sensor.torque_range_nm, "N·m"),
+                                    ("screw_torque", defaults.screw_torque_nm, sensor.torque_range_nm, "N·m")):
+        if value > limit:
+            r.fail(f"defaults.{key}", f"{value:g} {unit} is beyond the sensor's range of {limit:g} {unit}")
 
     objs_t = r.table(data, "objects", "")
     objects: dict[str, Obj] = {}

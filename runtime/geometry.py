@@ -71,6 +71,13 @@ def hand_roll_pitch(rotation: np.ndarray) -> tuple[float, float, float]:
     n, o, a = rotation[:, 0], rotation[:, 1], rotation[:, 2]
     alpha = np.degrees(np.arctan2(-o[0], o[1]))
     beta = np.degrees(np.arctan2(-n[2], a[2]))
+    alpha, beta = _wrap(alpha), _wrap(beta)
     rebuilt = rot_z(alpha) @ rot_y(beta)
     cos_err = np.clip((np.trace(rebuilt.T @ rotation) - 1.0) / 2.0, -1.0, 1.0)
     return float(alpha), float(beta), float(np.degrees(np.arccos(cos_err)))
+
+
+def _wrap(deg: float) -> float:
+    """An angle in (-180°, 180°], so that a hand pointing down reads pitch 180, not -180."""
+    w = (deg + 180.0) % 360.0 - 180.0
+    return 180.0 if w <= -180.0 + 1e-9 else w + 0.0

@@ -185,6 +185,7 @@ class Mated(Primitive):
     side: str
     relation: str
     asm_side: str
+    removed: bool = False    # True: the relation was undone (RMV_LOC_PIN, RMV_TEMP_SUP)
 
 
 PRIMITIVES: dict[str, type[Primitive]] = {c.KIND: c for c in (
@@ -231,9 +232,10 @@ def _fmt(v) -> str:
 def primitive_text(p: Primitive) -> str:
     parts = [f"L{p.line}", p.KIND]
     for f in fields(p):
-        if f.name == "line":
-            continue
-        parts.append(f"{f.name}={_fmt(getattr(p, f.name))}")
+        v = getattr(p, f.name)
+        if f.name == "line" or (f.default is not dataclasses.MISSING and v == f.default):
+            continue   # fields at their default are left out: shorter lines, same plan
+        parts.append(f"{f.name}={_fmt(v)}")
     return " ".join(parts)
 
 

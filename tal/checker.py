@@ -1,0 +1,350 @@
+"""The checker: syntax + cell model -> resolved tasks, or every error there is.
+
+It walks the program in order and keeps the state of the assembly (which
+parts are in it, which sides are taken), so that an assembly side must belong
+to a part that is already assembled, a presented part is used once, and a
+removal names a part that is really there.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from runtime.cellmodel import Cell, Side
+from runtime.units import UnitError, to_internal
+from tal.diagnostics import Diagnostic, Span, did_you_mean
+from tal.syntax import Constraint, Instruction, Program
+from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, REMOVES, STRATEGIES, VERBS
+
+SIR1_MAX_TIP_SPEED_MM_S = 460.0   # §2.4: the maximum speed at the finger tip
+
+
+@dataclass(frozen=True)
+class Task:
+    """One checked instruction: names resolved, constraints in TAL's units."""
+    verb: str
+    obj: str
+    obj_side: str
+    relation: str
+    asm_side: str
+    modifier: str
+    params: dict            # constraint name -> value (float, int or str), only those given
+    line: int
+    source: str
+
+
+@dataclass
+class _State:
+    in_assembly: dict[str, int] = field(default_factory=dict)   # object -> line it joined (0: from the start)
+    used: dict[str, int] = field(default_factory=dict)          # presented object -> line it was used
+    occupied: dict[str, tuple[str, int]] = field(default_factory=dict)  # side -> (object, line)
+    placed_by: dict[str, str] = field(default_factory=dict)     # object -> verb that placed it
+    removed: dict[str, int] = field(default_factory=dict)
+
+
+def initial_state(cell: Cell) -> _State:
+    st = _State()
+    for name, o in cell.objects.items():
+        if o.location.kind in ("fixed", "assembled"):
+            st.in_assembly[name] = 0
+        if o.location.kind == "assembled":
+            st.occupied[o.location.assembled_in] = (name, 0)
+            st.placed_by[name] = "cell model"
+    return st
+
+
+class Checker:
+    def __init__(self, cell: Cell, lines: list[str]):
+        self.cell = cell
+        self.lines = lines
+        self.state = initial_state(cell)
+        self.diags: list[Diagnostic] = []
+
+    def error(self, message: str, span: Span, hint: str | None = None):
+        self.diags.append(Diagnostic(message, span, hint))
+
+    # ------------------------------------------------------------------
+    def check(self, program: Program) -> list[Task]:
+        return [t for ins in program.instructions if (t := self.instruction(ins)) is not None]
+
+    def instruction(self, ins: Instruction) -> Task | None:
+        before = len(self.diags)
+        cell = self.cell
+        verb = ins.verb.text
+        spec = VERBS.get(verb)
+        if spec is None:
+            self.error(f"unknown verb {verb}", ins.verb.span, did_you_mean(verb, VERBS) or
+                       "verbs: " + ", ".join(VERBS))
+
+        obj = cell.objects.get(ins.obj.text)
+        if obj is None:
+            hint = did_you_mean(ins.obj.text, cell.objects)
+            if hint is None and ins.obj.text in cell.sides:
+                hint = f"{ins.obj.text} is a side of {cell.sides[ins.obj.text].obj}; the object comes first"
+            self.error(f"unknown object {ins.obj.text}", ins.obj.span, hint or "objects: " + ", ".join(cell.objects))
+
+        side = self._side(ins.side, obj.name if obj else None, "object side")
+        relation = ins.relation.text
+        if relation not in RELATIONS:
+            self.error(f"unknown relation {relation}", ins.relation.span,
+                       did_you_mean(relation, RELATIONS) or "relations: AGAINST, FIT, COPLANAR")
+        elif spec and relation not in spec.relations:
+            self.error(f"{verb} does not take the relation {relation}", ins.relation.span,
+                       f"{verb} takes {' or '.join(spec.relations)}")
+        asm = self._side(ins.asm_side, None, "assembly side")
+
+        if side and obj and side.obj == obj.name and asm and asm.obj == obj.name:
+            self.error(f"{asm.name} is a side of {obj.name} itself: a part cannot be assembled to itself", ins.asm_side.span)
+            asm = None
+
+        modifier = "GUARDED"
+        if ins.modifier is not None:
+            m = ins.modifier.text
+            if m not in MODIFIERS:
+                self.error(f"unknown modifier {m}", ins.modifier.span, did_you_mean(m, MODIFIERS) or "modifiers: GUARDED, FREE_MOVE")
+            elif spec and m not in spec.modifiers:
+                why = "a mating under force needs force guarding" if m == "FREE_MOVE" else ""
+                self.error(f"{verb} cannot be done {m}" + (f": {why}" if why else ""), ins.modifier.span,
+                           f"{verb} takes {' or '.join(spec.modifiers)}")
+            else:
+                modifier = m
+
+        params = self._constraints(ins, spec, verb)
+
+        if spec and obj and side and asm and side.obj == obj.name and relation in spec.relations:
+            self._kinds(ins, spec, verb, side, asm, relation)
+            self._geometry(ins, verb, obj, side, asm, params)
+        if spec and obj:
+            self._state(ins, spec, verb, obj.name, asm)
+
+        if len(self.diags) > before or not (spec and obj and side and asm):
+            return None
+        return Task(verb, obj.name, side.name, relation, asm.name, modifier, params, ins.line,
+                    _source(self.lines, ins))
+
+    # ------------------------------------------------------------------
+    def _side(self, word, owner: str | None, what: str) -> Side | None:
+        cell = self.cell
+        s = cell.sides.get(word.text)
+        if s is None:
+            if word.text in cell.objects:
+                names = ", ".join(cell.objects[word.text].sides)
+                self.error(f"{word.text} is an object, not a side", word.span, f"sides of {word.text}: {names}")
+                return None
+            pool = cell.objects[owner].sides if owner else cell.sides
+            hint = did_you_mean(word.text, pool) or did_you_mean(word.text, cell.sides)
+            self.error(f"unknown {what} {word.text}", word.span, hint)
+            return None
+        if owner and s.obj != owner:
+            self.error(f"{s.name} is a side of {s.obj}, not of {owner}", word.span,
+                       f"sides of {owner}: {', '.join(self.cell.objects[owner].sides)}")
+            return None
+        return s
+
+    def _constraints(self, ins: Instruction, spec, verb: str) -> dict:
+        params: dict = {}
+        seen: dict[str, Constraint] = {}
+        for c in ins.constraints:
+            name = c.name.text
+            cs = CONSTRAINTS.get(name)
+            if cs is None:
+                self.error(f"unknown constraint {name}", c.name.span,
+                           did_you_mean(name, CONSTRAINTS) or "constraints: " + ", ".join(CONSTRAINTS))
+                continue
+            if name in seen:
+                first = seen[name].name.span
+                self.error(f"{name} is given twice (first at column {first.column})", c.span, "give each constraint once")
+                continue
+            seen[name] = c
+            if c.op.text not in (".EQ.", "="):
+                self.error(f"{name} takes .EQ., not {c.op.text}", c.op.span, f"{name}.EQ. value")
+                continue
+            if spec and name not in spec.constraints:
+                self.error(f"{name} does not apply to {verb}", c.name.span,
+                           f"{verb} takes {', '.join(spec.constraints)}")
+                continue
+            v = self._value(c, name, cs)
+            if v is not None:
+                params[name] = v
+        return params
+
+    def _value(self, c: Constraint, name: str, cs):
+        val = c.value
+        if cs.quantity == "name":
+            if val.name is None:
+                self.error(f"{name} takes a name, not a number", val.span, f"one of {', '.join(STRATEGIES)}")
+                return None
+            if val.name not in STRATEGIES:
+                self.error(f"unknown strategy {val.name}", val.span, did_you_mean(val.name, STRATEGIES) or
+                           f"strategies: {', '.join(STRATEGIES)}")
+                return None
+            return val.name
+        if val.number is None:
+            self.error(f"{name} takes a number, not the name {val.name}", val.span,
+                       f"e.g. {name}.EQ. 1.0 {cs.unit}".rstrip())
+            return None
+        if cs.quantity == "count":
+            if val.unit:
+                self.error(f"{name} is a count and takes no unit", val.span)
+                return None
+            if val.number != int(val.number) or val.number < 1:
+                self.error(f"{name} must be a whole number of at least 1 (got {val.text})", val.span)
+                return None
+            if val.number > 10000:
+                self.error(f"{name} of {int(val.number)} is more than anyone can wait for", val.span, "at most 10000")
+                return None
+            return int(val.number)
+        try:
+            x = to_internal(val.number, val.unit, cs.quantity)
+        except UnitError as exc:
+            self.error(f"{name}: {exc}", val.span)
+            return None
+        sensor = self.cell.sensor
+        limits = {"FORCETHR": (sensor.force_range_n, "N", "the FS6-120A's force range"),
+                  "TORQTHR": (sensor.torque_range_nm, "N·m", "the FS6-120A's torque range"),
+                  "SPEED": (SIR1_MAX_TIP_SPEED_MM_S, "mm/s", "the SIR-1's top speed at the finger tip"),
+                  "ANGLE": (350.0, "°", "the wrist roll's 350° range")}
+        if name == "ANGLE":
+            if x == 0:
+                self.error("ANGLE must not be zero: nothing would twist", val.span)
+                return None
+        elif x <= 0:
+            self.error(f"{name} must be greater than zero (got {val.text})", val.span)
+            return None
+        if name in limits and abs(x) > limits[name][0]:
+            lim, unit, what = limits[name]
+            self.error(f"{name} of {abs(x):g} {unit} is beyond {what} ({lim:g} {unit})", val.span)
+            return None
+        return x
+
+    def _kinds(self, ins, spec, verb, side: Side, asm: Side, relation: str):
+        pair = (side.kind, asm.kind)
+        if pair in spec.kinds:
+            return
+        if relation == "FIT":
+            self.error(f"FIT needs a peg-like side (end) and a hole, but {side.name} is {_a(side.kind)} and {asm.name} is {_a(asm.kind)}",
+                       Span(ins.side.span.line, ins.side.span.column, ins.asm_side.span.end_line, ins.asm_side.span.end_column),
+                       f"{verb} fits {' or '.join(f'{a} into {b}' for a, b in spec.kinds)}")
+        else:
+            bad = ins.side if side.kind != "face" else ins.asm_side
+            s = side if side.kind != "face" else asm
+            self.error(f"{relation} needs two faces, but {s.name} is {_a(s.kind)}", bad.span,
+                       "use FIT for a peg and a hole")
+
+    def _geometry(self, ins, verb, obj, side: Side, asm: Side, params: dict):
+        cell = self.cell
+        span = Span(ins.side.span.line, ins.side.span.column, ins.asm_side.span.end_line, ins.asm_side.span.end_column)
+        if side.kind in ("end", "hole") and asm.kind in ("end", "hole") and side.kind != asm.kind:
+            peg, hole = (side, asm) if side.kind == "end" else (asm, side)
+            interference = cell.objects[side.obj].interference_ok or verb == "FORCE_FIT"
+            if peg.diameter_mm >= hole.diameter_mm and not interference:
+                self.error(f"{peg.name} (d = {peg.diameter_mm:.3f} mm) cannot fit {hole.name} (D = {hole.diameter_mm:.3f} mm)",
+                           span, "the peg must be smaller than the hole; a press fit is FORCE_FIT")
+            if verb == "FORCE_FIT" and peg.diameter_mm < hole.diameter_mm:
+                self.error(f"FORCE_FIT needs an interference, but {peg.name} (d = {peg.diameter_mm:.3f} mm) is smaller than "
+                           f"{hole.name} (D = {hole.diameter_mm:.3f} mm)", span, "a clearance fit is SIMP_PEG_IN_HOLE")
+            if peg.count != hole.count or (peg.count > 1 and sorted(peg.pattern_mm) != sorted(hole.pattern_mm)):
+                self.error(f"{peg.name} has {peg.count} pin(s) but {hole.name} has {hole.count} hole(s) in another pattern"
+                           if peg.count != hole.count else f"the pins of {peg.name} do not line up with the holes of {hole.name}",
+                           span)
+            elif verb == "MULT_PEG_IN_HOLE" and peg.count < 2:
+                self.error(f"MULT_PEG_IN_HOLE needs several pins, but {peg.name} has one", ins.side.span,
+                           "a single peg is SIMP_PEG_IN_HOLE")
+            if verb == "SCREW":
+                if not (peg.thread_pitch_mm and hole.thread_pitch_mm):
+                    self.error(f"SCREW needs two threads, but {(peg if not peg.thread_pitch_mm else hole).name} has no thread_pitch",
+                               span)
+                elif abs(peg.thread_pitch_mm - hole.thread_pitch_mm) > 1e-6:
+                    self.error(f"thread pitches differ: {peg.name} {peg.thread_pitch_mm:g} mm, {hole.name} {hole.thread_pitch_mm:g} mm", span)
+            if verb == "PUSH_TWIST" and not hole.twist_deg and "ANGLE" not in params:
+                self.error(f"PUSH_TWIST needs a twist: {hole.name} has none in the cell model and no ANGLE is given",
+                           span, "add ANGLE.EQ. 30 deg")
+            depth = params.get("DEPTH")
+            if depth is not None and hole.kind == "hole" and depth > hole.depth_mm:
+                self.error(f"DEPTH of {depth:g} mm is deeper than {hole.name} ({hole.depth_mm:g} mm)", _cspan(ins, "DEPTH"))
+            if depth is not None and side.kind == "end":
+                stand = standout_mm(cell, side)
+                if depth > stand:
+                    self.error(f"DEPTH of {depth:g} mm would push the gripper into {asm.obj}: only {stand:g} mm of "
+                               f"{obj.name} stands out below the fingers", _cspan(ins, "DEPTH"))
+
+    def _state(self, ins, spec, verb: str, obj: str, asm: Side | None):
+        st, line = self.state, ins.line
+        if spec.takes == "presented":
+            loc = self.cell.objects[obj].location.kind
+            if loc != "presented":
+                self.error(f"{obj} is {'fixed in the cell' if loc == 'fixed' else 'already in the assembly'}; {verb} needs a part the conveyor presents",
+                           ins.obj.span)
+                return
+            if obj in st.used:
+                self.error(f"{obj} was already used on line {st.used[obj]}: each part is assembled once", ins.obj.span)
+                return
+        else:
+            if obj not in st.in_assembly:
+                where = f" (removed on line {st.removed[obj]})" if obj in st.removed else ""
+                self.error(f"{obj} is not in the assembly{where}: {verb} removes a part that is there", ins.obj.span)
+                return
+            needed = REMOVES.get(verb)
+            placer = st.placed_by.get(obj)
+            if needed and placer != needed:
+                self.error(f"{verb} removes a part placed by {needed}, but {obj} was placed by {placer or 'the cell model'}", ins.obj.span)
+                return
+            if verb == "RMV_LOC_PIN" and self.cell.objects[obj].location.kind == "fixed":
+                self.error(f"{obj} is fixed in the cell and cannot be removed", ins.obj.span)
+                return
+        if asm is None:
+            return
+        host = asm.obj
+        if host not in st.in_assembly:
+            if host in st.removed:
+                msg = f"{asm.name} belongs to {host}, which was removed on line {st.removed[host]}"
+            elif host in st.used or self.cell.objects[host].location.kind == "presented":
+                msg = f"{asm.name} belongs to {host}, which is not part of the assembly yet"
+            else:
+                msg = f"{asm.name} belongs to {host}, which is not part of the assembly"
+            self.error(msg, ins.asm_side.span, f"assemble {host} first")
+            return
+        taken = st.occupied.get(asm.name)
+        if spec.takes == "presented":
+            if taken:
+                by, at = taken
+                self.error(f"{asm.name} is already taken by {by}" + (f" (line {at})" if at else " (in the cell model)"),
+                           ins.asm_side.span)
+                return
+            st.used[obj] = line
+            st.in_assembly[obj] = line
+            st.placed_by[obj] = verb
+            if asm.kind != "end":   # a retainer over a peg end leaves the end usable
+                st.occupied[asm.name] = (obj, line)
+        else:
+            if not taken or taken[0] != obj:
+                where = f"{asm.name} holds {taken[0]}" if taken else f"nothing is in {asm.name}"
+                self.error(f"{obj} is not at {asm.name}: {where}", ins.asm_side.span)
+                return
+            del st.occupied[asm.name]
+            del st.in_assembly[obj]
+            st.removed[obj] = line
+
+
+def standout_mm(cell: Cell, side: Side) -> float:
+    """How far a held part's side stands out beyond the gripper's fingertips."""
+    o = cell.objects[side.obj]
+    g = o.grasp.matrix()
+    s = side.pose.matrix()
+    # distance along the approach axis (z of {G}) from the fingertips to the side
+    return round(float((g[:3, :3].T @ (s[:3, 3] - g[:3, 3]))[2]), 3)
+
+
+def _a(kind: str) -> str:
+    return {"end": "an end", "hole": "a hole", "face": "a face"}[kind]
+
+
+def _cspan(ins: Instruction, name: str) -> Span:
+    for c in ins.constraints:
+        if c.name.text == name:
+            return c.span
+    return ins.span
+
+
+def _source(lines: list[str], ins: Instruction) -> str:
+    text = lines[ins.line - 1] if ins.line - 1 < len(lines) else ""
+    return " ".join(text.split("#", 1)[0].split())

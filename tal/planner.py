@@ -1,0 +1,407 @@
+"""The task planner (thesis Fig 2.4): each checked task -> robot-level primitives.
+
+One expansion function per verb. Every expansion follows the same outline:
+fetch (REQ/GNT, §6), grasp, transfer, orient and position so that the held
+side's frame {P} meets the assembly side's frame {H} (eq. 4.5), mate with the
+verb's own force primitive, release, retract. Numbers come from the cell
+model — part geometry, friction, the sensor, the cell's [defaults] — and from
+the instruction's constraints, never from constants here.
+
+Geometry: side frames have z out of the material. FIT and AGAINST put the
+two side frames face to face (T_P^H = a 180° turn about x); COPLANAR makes
+them coincide (T_P^H = I, eq. 4.5 literally). The wrist target is
+T_W^B = T_H^B · T_P^H · (T_P^W)^-1 (eq. 4.4).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime import geometry, mechanics, plan as P
+from runtime.cellmodel import Cell, Side
+from tal.checker import Task, standout_mm
+from tal.diagnostics import Diagnostic, Span
+
+
+class PlanningError(Exception):
+    pass
+
+
+@dataclass
+class _World:
+    """Where the planner believes each part is (object frame in {B})."""
+    poses: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass
+class _Ctx:
+    cell: Cell
+    task: Task
+    world: _World
+    prims: list = field(default_factory=list)
+    flipped: bool = False    # FLIP_OVER: after the flip the part is held from its other side
+
+    # ---- numbers ------------------------------------------------------
+    @property
+    def d(self):
+        return self.cell.defaults
+
+    def param(self, name, default):
+        return self.task.params.get(name, default)
+
+    @property
+    def speed(self) -> float:
+        return self.d.speed_mm_s
+
+    @property
+    def mate_speed(self) -> float:
+        return self.param("SPEED", self.d.guarded_speed_mm_s)
+
+    @property
+    def timeout(self) -> float:
+        return self.param("TIMEOUT", self.d.timeout_s)
+
+    @property
+    def held(self) -> Side:
+        return self.cell.sides[self.task.obj_side]
+
+    @property
+    def target(self) -> Side:
+        return self.cell.sides[self.task.asm_side]
+
+    @property
+    def guarded(self) -> bool:
+        return self.task.modifier != "FREE_MOVE"
+
+    def approach_mm(self) -> float:
+        o = self.cell.objects[self.task.obj]
+        return max(o.height_mm, self.d.approach_mm)
+
+    # ---- frames -------------------------------------------------------
+    def target_in_base(self) -> np.ndarray:
+        host = self.target.obj
+        return self.world.poses[host] @ self.target.pose.matrix()
+
+    def relation_turn(self) -> np.ndarray:
+        return np.eye(4) if self.task.relation == "COPLANAR" else geometry.FLIP
+
+    def wrist_at_target(self, lift_mm: float) -> np.ndarray:
+        """Wrist pose with the held side `lift_mm` above the assembly side along its z (negative: below)."""
+        return (self.target_in_base() @ geometry.translate(0, 0, lift_mm) @ self.relation_turn()
+                @ geometry.inverse(self.T_P_W()))
+
+    def grasp(self) -> np.ndarray:
+        g = self.cell.objects[self.task.obj].grasp.matrix()
+        # the flip station turns the part 180° about its own x axis under the gripper
+        return geometry.FLIP @ g if self.flipped else g
+
+    def T_P_W(self) -> np.ndarray:
+        """The held side's frame {P} in the wrist frame (the thesis's T_P^W)."""
+        return self.cell.tool.matrix() @ geometry.inverse(self.grasp()) @ self.held.pose.matrix()
+
+    def wrist_at_object(self, obj_pose: np.ndarray, lift_mm: float) -> np.ndarray:
+        """Wrist pose that grasps a part whose object frame is at obj_pose, raised by lift_mm along -approach."""
+        grasp_b = obj_pose @ self.grasp()
+        return grasp_b @ geometry.translate(0, 0, -lift_mm) @ geometry.inverse(self.cell.tool.matrix())
+
+    def axis_out(self) -> tuple[float, float, float]:
+        """Unit vector out of the assembly side, in {B}."""
+        z = self.target_in_base()[:3, 2]
+        return tuple(float(v) for v in z)
+
+    def axis_in(self):
+        return tuple(-v for v in self.axis_out())
+
+    # ---- primitive helpers -------------------------------------------
+    def emit(self, prim_cls, **kw):
+        self.prims.append(prim_cls(line=self.task.line, **kw))
+
+    def move(self, wrist: np.ndarray, why: str, grant: str = ""):
+        self.emit(P.MoveFree, wrist=pose5(wrist, self.task), speed_mm_s=self.speed, grant=grant, why=why)
+
+    def width(self) -> float:
+        o = self.cell.objects[self.task.obj]
+        return o.diameter_mm if o.shape == "cylinder" else min(o.size_mm[0], o.size_mm[1])
+
+
+def pose5(t: np.ndarray, task: Task) -> tuple[float, float, float, float, float]:
+    roll, pitch, residual = geometry.hand_roll_pitch(t[:3, :3])
+    if residual > 0.01:
+        raise PlanningError(f"the wrist would need a yaw of {residual:.1f}° about its own x axis, which the 5-DOF SIR-1 "
+                            f"cannot take (line {task.line})")
+    x, y, z = (float(v) for v in t[:3, 3])
+    return (x, y, z, roll, pitch)
+
+
+# ------------------------------------------------------------- the phases
+
+def fetch(c: _Ctx):
+    """Object presentation, tracking and grasping (Fig 2.4 steps 1–2)."""
+    obj = c.task.obj
+    nominal = c.world.poses[obj]
+    up = c.approach_mm()
+    c.emit(P.Request, obj=obj)
+    c.move(c.wrist_at_object(nominal, up), "approach", grant=obj)
+    c.move(c.wrist_at_object(nominal, 0.0), "grasp", grant=obj)
+    c.emit(P.Grasp, obj=obj, width_mm=c.width())
+    c.move(c.wrist_at_object(nominal, up), "lift", grant=obj)
+
+
+def pick_assembled(c: _Ctx):
+    """Grasp a part that sits in the assembly (removals)."""
+    obj = c.task.obj
+    pose = c.world.poses[obj]
+    up = c.approach_mm()
+    c.move(c.wrist_at_object(pose, up), "approach")
+    c.move(c.wrist_at_object(pose, 0.0), "grasp")
+    c.emit(P.Grasp, obj=obj, width_mm=c.width())
+
+
+def position(c: _Ctx) -> float:
+    """Orient and position {P} over {H} (Fig 2.4 step 3); returns the approach distance."""
+    up = c.approach_mm()
+    c.move(c.wrist_at_target(up), "transfer")
+    return up
+
+
+def contact(c: _Ctx, up: float, stop_force: float):
+    """Bring {P} onto {H}: guarded unless FREE_MOVE."""
+    if c.guarded:
+        c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=up + _contact_margin(c), speed_mm_s=c.mate_speed,
+               stop_force_n=stop_force, contact=True, why="contact")
+    else:
+        c.move(c.wrist_at_target(0.0), "position")
+
+
+def _contact_margin(c: _Ctx) -> float:
+    """How far past the nominal contact a guarded move may go before it counts as a miss: the vision's lateral noise."""
+    o = c.cell.objects[c.task.obj]
+    return max(o.location.noise_mm, c.cell.objects[c.target.obj].location.noise_mm, 1.0)
+
+
+def release_and_retract(c: _Ctx, depth_mm: float, up: float, removed: bool = False):
+    c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
+    c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side,
+           removed=removed)
+    c.move(c.wrist_at_target(up) if not removed else _away_wrist(c, up), "retract")
+
+
+def settle(c: _Ctx, depth_mm: float):
+    """Record where the part now is, for later tasks."""
+    obj_side = c.held.pose.matrix()
+    c.world.poses[c.task.obj] = (c.target_in_base() @ geometry.translate(0, 0, -depth_mm) @ c.relation_turn()
+                                 @ geometry.inverse(obj_side))
+
+
+def _away_wrist(c: _Ctx, up: float) -> np.ndarray:
+    """Where a removed part is put down: back at the conveyor's pick position."""
+    return c.wrist_at_object(_conveyor_put_pose(c), up)
+
+
+def _conveyor_put_pose(c: _Ctx) -> np.ndarray:
+    o = c.cell.objects[c.task.obj]
+    return c.cell.T_C_B.matrix() @ geometry.translate(0, 0, o.height_mm / 2.0)
+
+
+def insertion_depth(c: _Ctx) -> float:
+    held, target = c.held, c.target
+    hole = target if target.kind == "hole" else held
+    stand = standout_mm(c.cell, held) if held.kind == "end" else hole.depth_mm
+    return float(c.param("DEPTH", min(hole.depth_mm, c.d.max_depth_mm, stand)))
+
+
+def peg_and_hole(c: _Ctx) -> tuple[Side, Side]:
+    return (c.held, c.target) if c.held.kind == "end" else (c.target, c.held)
+
+
+def friction(c: _Ctx) -> float:
+    # the larger μ of the two parts: the conservative one for wedging and jamming
+    return max(c.cell.objects[c.task.obj].friction, c.cell.objects[c.target.obj].friction)
+
+
+# ------------------------------------------------------------- the verbs
+
+def _insert(c: _Ctx, pins: int):
+    fetch(c)
+    up = position(c)
+    peg, hole = peg_and_hole(c)
+    depth = insertion_depth(c)
+    fz1 = float(c.param("FORCETHR", c.d.insertion_force_n))
+    th = mechanics.insertion_thresholds(hole.diameter_mm, peg.diameter_mm, friction(c), fz1 * pins,
+                                        c.d.angular_error_deg, depth)
+    contact(c, up, th.fz_th1_n)
+    c.emit(P.Insert, obj=c.task.obj, peg_side=c.held.name, hole_side=c.target.name, depth_mm=depth,
+           speed_mm_s=c.mate_speed, fz_th1_n=th.fz_th1_n, fz_th2_n=th.fz_th2_n, fx_th_n=th.fx_th_n, fy_th_n=th.fy_th_n,
+           mx_th_nm=th.mx_th_nm, my_th_nm=th.my_th_nm, max_rep=int(c.param("MAXREP", c.d.max_rep)),
+           timeout_s=c.timeout, force_limit_n=c.d.force_limit_n, torque_limit_nm=c.d.torque_limit_nm,
+           strategy=str(c.param("STRATEGY", "AUTO")).lower(), pins=pins)
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def simp_peg_in_hole(c: _Ctx):
+    _insert(c, 1)
+
+
+def mult_peg_in_hole(c: _Ctx):
+    _insert(c, c.held.count)
+
+
+def push_twist(c: _Ctx):
+    fetch(c)
+    up = position(c)
+    depth = insertion_depth(c)
+    push = float(c.param("FORCETHR", c.d.insertion_force_n))
+    contact(c, up, push)
+    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=push, speed_mm_s=c.mate_speed,
+           timeout_s=c.timeout, why="seat")
+    angle = float(c.param("ANGLE", c.target.twist_deg or c.held.twist_deg))
+    c.emit(P.Twist, obj=c.task.obj, angle_deg=angle, push_force_n=push,
+           torque_limit_nm=float(c.param("TORQTHR", c.d.torque_limit_nm)), timeout_s=c.timeout)
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def peg_retain(c: _Ctx):
+    fetch(c)
+    up = position(c)
+    depth = float(c.param("DEPTH", (c.held if c.held.kind == "hole" else c.target).depth_mm))
+    force = float(c.param("FORCETHR", c.d.press_force_n))
+    contact(c, up, c.d.contact_force_n)
+    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=force, speed_mm_s=c.mate_speed,
+           timeout_s=c.timeout, why="retain")
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def screw(c: _Ctx):
+    fetch(c)
+    up = position(c)
+    depth = insertion_depth(c)
+    pitch = c.target.thread_pitch_mm
+    push = float(c.param("FORCETHR", c.d.contact_force_n))
+    contact(c, up, push)
+    c.emit(P.Screw, obj=c.task.obj, hole_side=c.target.name, turns=depth / pitch, pitch_mm=pitch,
+           torque_nm=float(c.param("TORQTHR", c.d.screw_torque_nm)), push_force_n=push, timeout_s=c.timeout)
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def force_fit(c: _Ctx):
+    fetch(c)
+    up = position(c)
+    depth = insertion_depth(c)
+    contact(c, up, c.d.contact_force_n)
+    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=float(c.param("FORCETHR", c.d.press_force_n)),
+           speed_mm_s=c.mate_speed, timeout_s=c.timeout, why="press_fit")
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def rmv_loc_pin(c: _Ctx):
+    pick_assembled(c)
+    up = c.approach_mm()
+    engaged = _engaged_mm(c)
+    c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=engaged + up,
+           force_limit_n=float(c.param("FORCETHR", c.d.force_limit_n)), speed_mm_s=c.mate_speed, timeout_s=c.timeout)
+    _take_away(c, up)
+
+
+def _engaged_mm(c: _Ctx) -> float:
+    """How deep the part sits in its side now (from the planner's world)."""
+    side_b = c.world.poses[c.task.obj] @ c.held.pose.matrix()
+    return max(0.0, float(-(geometry.inverse(c.target_in_base()) @ side_b)[2, 3]))
+
+
+def _take_away(c: _Ctx, up: float):
+    put = _conveyor_put_pose(c)
+    c.move(c.wrist_at_object(put, up), "away")
+    c.move(c.wrist_at_object(put, 0.0), "put_down")
+    c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
+    c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side,
+           removed=True)
+    c.move(c.wrist_at_object(put, up), "retract")
+    c.world.poses[c.task.obj] = put
+
+
+def _place(c: _Ctx, hold_force: float | None = None, dwell: tuple[float, str] | None = None, flip: bool = False):
+    fetch(c)
+    if flip:
+        c.emit(P.Flip, obj=c.task.obj)
+        c.flipped = True
+    up = position(c)
+    contact(c, up, c.param("FORCETHR", c.d.contact_force_n) if hold_force is None else c.d.contact_force_n)
+    if hold_force is not None:
+        c.emit(P.Press, direction=c.axis_in(), distance_mm=_contact_margin(c), force_n=hold_force,
+               speed_mm_s=c.mate_speed, timeout_s=c.timeout, why="hold")
+    if dwell is not None:
+        c.emit(P.Dwell, seconds=dwell[0], action=dwell[1])
+    release_and_retract(c, 0.0, up)
+    settle(c, 0.0)
+
+
+def flip_over(c: _Ctx):
+    # After the flip station the part is held from its other side: turn the grasp about the part's x axis.
+    _place(c, flip=True)
+
+
+def prov_temp_sup(c: _Ctx):
+    _place(c)
+
+
+def crip_sht(c: _Ctx):
+    _place(c, hold_force=float(c.param("FORCETHR", c.d.press_force_n)),
+           dwell=(float(c.param("DWELL", c.d.crimp_time_s)), "crimp"))
+
+
+def weld_sold(c: _Ctx):
+    _place(c, hold_force=float(c.param("FORCETHR", c.d.contact_force_n)),
+           dwell=(float(c.param("DWELL", c.d.weld_time_s)), "weld"))
+
+
+def rmv_temp_sup(c: _Ctx):
+    pick_assembled(c)
+    up = c.approach_mm()
+    c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=up,
+           force_limit_n=float(c.param("FORCETHR", c.d.contact_force_n * 4)), speed_mm_s=c.mate_speed,
+           timeout_s=c.timeout)
+    _take_away(c, up)
+
+
+EXPANSIONS = {
+    "SIMP_PEG_IN_HOLE": simp_peg_in_hole,
+    "PUSH_TWIST": push_twist,
+    "MULT_PEG_IN_HOLE": mult_peg_in_hole,
+    "PEG_RETAIN": peg_retain,
+    "SCREW": screw,
+    "FORCE_FIT": force_fit,
+    "RMV_LOC_PIN": rmv_loc_pin,
+    "FLIP_OVER": flip_over,
+    "PROV_TEMP_SUP": prov_temp_sup,
+    "CRIP_SHT": crip_sht,
+    "RMV_TEMP_SUP": rmv_temp_sup,
+    "WELD_SOLD": weld_sold,
+}
+
+
+def initial_world(cell: Cell) -> _World:
+    w = _World()
+    for name in cell.objects:
+        w.poses[name] = cell.object_in_base(name)
+    return w
+
+
+def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, list[Diagnostic]]:
+    world = initial_world(cell)
+    steps, diags = [], []
+    for t in tasks:
+        ctx = _Ctx(cell, t, world)
+        try:
+            EXPANSIONS[t.verb](ctx)
+        except PlanningError as exc:
+            diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
+            continue
+        steps.append(P.Step(t.line, t.source, tuple(ctx.prims)))
+    return P.Plan(cell.name, cell_path, tuple(steps)), diags
+
