@@ -293,8 +293,12 @@ def load_cell(path: str | Path) -> Cell:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        line = getattr(exc, "lineno", None)
-        msg = getattr(exc, "msg", str(exc))
+        # Python < 3.14 has no exc.lineno: the position is only in the message
+        msg = str(exc)
+        m = re.search(r"\s*\(at line (\d+), column (\d+)\)", msg)
+        line = int(m.group(1)) if m else getattr(exc, "lineno", None)
+        if m:
+            msg = msg[: m.start()] + f" (column {m.group(2)})"
         raise CellModelError(shown, "", f"TOML syntax error: {msg}", line) from None
     return parse_cell(data, shown, text)
 

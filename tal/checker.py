@@ -109,6 +109,10 @@ class Checker:
                 modifier = m
 
         params = self._constraints(ins, spec, verb)
+        if verb in ("SIMP_PEG_IN_HOLE", "MULT_PEG_IN_HOLE") and params.get("FORCETHR", 0) >= cell.defaults.force_limit_n:
+            self.error(f"FORCETHR of {params['FORCETHR']:g} N is not below the cell's safety force limit "
+                       f"({cell.defaults.force_limit_n:g} N): the insertion would be stopped before its threshold",
+                       _cspan(ins, "FORCETHR"), "lower FORCETHR, or raise [defaults] force_limit in the cell model")
 
         if spec and obj and side and asm and side.obj == obj.name and relation in spec.relations:
             self._kinds(ins, spec, verb, side, asm, relation)
@@ -235,7 +239,8 @@ class Checker:
         span = Span(ins.side.span.line, ins.side.span.column, ins.asm_side.span.end_line, ins.asm_side.span.end_column)
         if side.kind in ("end", "hole") and asm.kind in ("end", "hole") and side.kind != asm.kind:
             peg, hole = (side, asm) if side.kind == "end" else (asm, side)
-            interference = cell.objects[side.obj].interference_ok or verb == "FORCE_FIT"
+            # only a press fit, or a retainer made to spring over its peg, may be larger than its hole
+            interference = verb == "FORCE_FIT" or (verb == "PEG_RETAIN" and cell.objects[side.obj].interference_ok)
             if peg.diameter_mm >= hole.diameter_mm and not interference:
                 self.error(f"{peg.name} (d = {peg.diameter_mm:.3f} mm) cannot fit {hole.name} (D = {hole.diameter_mm:.3f} mm)",
                            span, "the peg must be smaller than the hole; a press fit is FORCE_FIT")

@@ -84,4 +84,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    # run the module's importable twin, so that tal.cli.UsageError is one class
+    from tal.cli import main as _main
+    raise SystemExit(_main())

@@ -2,7 +2,7 @@
 
     tal kin fk J1 J2 J3 J4 J5 [--steps] [--json]     D-H angles (deg) or motor steps -> hand pose
     tal kin ik X Y Z ROLL PITCH [--json]             hand pose (mm, deg) -> joints and steps
-    tal kin fine J1 J2 J3 J4 J5 [--steps] [--method gcd|smallest] [--frame base|sensor] [--json]
+    tal kin fine J1 J2 J3 J4 J5 [--steps] [--method gcd|smallest] [--frame base|sensor|hand] [--json]
                                                      the fine-motion look-up table (§5.3.2) at a pose
     tal kin workspace [Z ...] [--pitch DEG] [--margin DEG] [--json]
                                                      radii the wrist reaches at heights Z
@@ -70,8 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                            "within --tolerance of the axis (default gcd)")
     fine.add_argument("--tolerance", type=_number, default=0.1,
                       help="for --method smallest: allowed off-axis error relative to the size (0.1)")
-    fine.add_argument("--frame", choices=("base", "sensor"), default="base",
-                      help="axes of the table: {B}, or {S} with R_S^B = diag(-1,-1,1) (default base)")
+    fine.add_argument("--frame", choices=("base", "sensor", "hand"), default="base",
+                      help="axes of the table: {B}, {S} with R_S^B = diag(-1,-1,1), or the hand "
+                           "frame {W} at the pose (default base)")
     fine.add_argument("--json", action="store_true", help="print one JSON object")
 
     ws = _subparser(sub, "workspace", "radii from the base axis the wrist point reaches at heights Z")
@@ -151,13 +152,10 @@ def _cmd_fine(model, args) -> int:
     if problems:
         print("tal kin: " + "; ".join(problems), file=sys.stderr)
         return 1
-    axes = _SENSOR_AXES if args.frame == "sensor" else None
-    try:
-        rows = model.fine_motion_table(joints, method=args.method, tolerance=args.tolerance, frame=axes)
-    except ValueError as exc:
-        if exc.__class__.__name__ == "Unreachable":
-            raise
-        raise UsageError(str(exc)) from None
+    if not args.tolerance > 0:
+        raise UsageError("--tolerance must be positive")
+    axes = {"base": None, "sensor": _SENSOR_AXES, "hand": model.fk(joints).rotation}[args.frame]
+    rows = model.fine_motion_table(joints, method=args.method, tolerance=args.tolerance, frame=axes)
     pose = model.fk(joints)
     if args.json:
         print(json.dumps({"joints_deg": [float(v) for v in joints], "steps": list(steps),
@@ -165,7 +163,8 @@ def _cmd_fine(model, args) -> int:
                           "rows": [r.as_dict() for r in rows]}))
         return 0
     x, y, z = pose.xyz_mm
-    print(f"fine-motion table ({args.method}, axes of {{{'S' if axes is not None else 'B'}}}) at "
+    frame = {"base": "{B}", "sensor": "{S}", "hand": "{W}"}[args.frame]
+    print(f"fine-motion table ({args.method}, axes of {frame}) at "
           f"x {x:.1f}  y {y:.1f}  z {z:.1f} mm  roll {pose.roll_deg:.1f}°  pitch {pose.pitch_deg:.1f}°")
     print(f"  steps {_fmt_steps(model, steps)}")
     letters = "".join(f"{m.letter:>6}" for m in model.motors)

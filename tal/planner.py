@@ -174,10 +174,14 @@ def contact(c: _Ctx, up: float, stop_force: float):
         c.move(c.wrist_at_target(0.0), "position")
 
 
+# A guarded move may run this far past the nominal contact before it reports
+# a miss (at least; more where the vision's noise is larger).
+MIN_OVERTRAVEL_MM = 1.0
+
+
 def _contact_margin(c: _Ctx) -> float:
-    """How far past the nominal contact a guarded move may go before it counts as a miss: the vision's lateral noise."""
     o = c.cell.objects[c.task.obj]
-    return max(o.location.noise_mm, c.cell.objects[c.target.obj].location.noise_mm, 1.0)
+    return max(o.location.noise_mm, c.cell.objects[c.target.obj].location.noise_mm, MIN_OVERTRAVEL_MM)
 
 
 def release_and_retract(c: _Ctx, depth_mm: float, up: float, removed: bool = False):
@@ -227,8 +231,9 @@ def _insert(c: _Ctx, pins: int):
     up = position(c)
     peg, hole = peg_and_hole(c)
     depth = insertion_depth(c)
-    fz1 = float(c.param("FORCETHR", c.d.insertion_force_n))
-    th = mechanics.insertion_thresholds(hole.diameter_mm, peg.diameter_mm, friction(c), fz1 * pins,
+    # FORCETHR is the threshold as written; the default is per pin
+    fz1 = float(c.param("FORCETHR", c.d.insertion_force_n * pins))
+    th = mechanics.insertion_thresholds(hole.diameter_mm, peg.diameter_mm, friction(c), fz1,
                                         c.d.angular_error_deg, depth)
     contact(c, up, th.fz_th1_n)
     c.emit(P.Insert, obj=c.task.obj, peg_side=c.held.name, hole_side=c.target.name, depth_mm=depth,
@@ -364,7 +369,7 @@ def rmv_temp_sup(c: _Ctx):
     pick_assembled(c)
     up = c.approach_mm()
     c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=up,
-           force_limit_n=float(c.param("FORCETHR", c.d.contact_force_n * 4)), speed_mm_s=c.mate_speed,
+           force_limit_n=float(c.param("FORCETHR", c.d.force_limit_n)), speed_mm_s=c.mate_speed,
            timeout_s=c.timeout)
     _take_away(c, up)
 
