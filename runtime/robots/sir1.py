@@ -545,6 +545,32 @@ class Sir1Model:
         return out
 
     # ------------------------------------------------------ fine motion
+    # Table 5.1 against this model. With the listing's lengths (a2 = 204,
+    # a3 = 250), the hand down at about (282, 0, +144) mm with θ5 = 180°, and
+    # the axes of the hand frame {W} there (x_W = x_B, y_W = −y_B,
+    # z_W = −z_B), method "smallest" (tolerance 0.15) gives Table 5.1's
+    # shoulder and elbow steps exactly: X rows (∓3, ±1), 0.34 mm against its
+    # 0.3; Z rows (±1, ±5), 0.51 mm against 0.5 — and the signs of its Y and
+    # roll rows (tests/test_sir1_fine_motion.py checks this). So the
+    # thesis's fixture stood ABOVE the shoulder axis, where Appendix D's step
+    # limits keep the wrist, and the table is in the hand's axes (Appendix G
+    # moves down, +z_W, with (0, 2, 10)). The differences:
+    #   * Pitch sign: eq. 4.32's β = Atan2(S234 C5, C234) runs against θ4
+    #     when cos θ5 < 0; this model's pitch is θ2+θ3+θ4 and does not flip.
+    #   * Y: the thesis turns the base alone (1 step, "1.0 mm"; 0.24° at
+    #     282 mm is 1.18 mm). That also turns the hand 0.24° about z; holding
+    #     the roll, as §5.3.2 asks, needs a roll step for every ~4 base steps.
+    #   * X and Z leave out the pitch motor. Holding the pitch while the
+    #     forearm turns needs 1 pitch step per ~8 elbow steps (0.023/0.18):
+    #     0 in the X row's 1 elbow step, 1 in the Z row's 5.
+    #   * Roll: one roll step is 0.9° (Appendix C's factor), not the 0.18°
+    #     the table repeats from the pitch row.
+    #   * "gcd": exactly dividing the rounded 10 mm increments rarely
+    #     reduces them (the pitch compensation and rounding make them
+    #     coprime); the thesis's (−3, 1) is what the "smallest" search finds.
+    #   * At this model's own table height (wrist at z = −150 mm) the forearm
+    #     is steep, so Z is done mostly by the shoulder and X by the elbow,
+    #     the other way round from Table 5.1.
     def fine_motion_table(self, joints_deg, *, method: str = "gcd", tolerance: float = 0.1,
                           translation_mm: float = 10.0, rotation_deg: float = 10.0,
                           frame: np.ndarray | None = None) -> tuple[FineMove, ...]:
@@ -570,7 +596,8 @@ class Sir1Model:
             raise ValueError(f"unknown fine-motion method {method!r} (gcd, smallest)")
         axes = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         base_steps = np.array(self.joints_to_steps(joints_deg))
-        base_pose = self.fk(self.steps_to_joints(base_steps))
+        base_joints = self.steps_to_joints(base_steps)
+        base_pose = self.fk(base_joints)
         base_vec = self._pose_vector(base_pose, axes)
         rows = []
         for direction in FINE_DIRECTIONS:
@@ -582,6 +609,9 @@ class Sir1Model:
             xyz = base_pose.xyz_mm + axes @ target[:3]
             q1 = self.ik(xyz[0], xyz[1], xyz[2], base_pose.roll_deg + target[3],
                          base_pose.pitch_deg + target[4])
+            for j in self._single_joint:  # the short way round, not a whole turn
+                if j is not None:
+                    q1[j] = base_joints[j] + _wrap180(q1[j] - base_joints[j])
             exact = self.steps_exact(q1) - base_steps
             full = np.array([_round_half_up(v) for v in exact])
 
