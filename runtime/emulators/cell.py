@@ -1,0 +1,116 @@
+"""Both emulated devices of the cell, over ptys or loopback TCP, around one world.
+
+    with EmulatedCell(transport="pty", byte_timing=False) as cell:
+        with Sir1Driver(cell.arm_url) as arm, AstekDriver(cell.sensor_url) as fs:
+            ...
+
+The URLs are what `serial.serial_for_url` takes. A "disconnect" fault
+replaces a pty with a new one (a new URL, reported through on_url_change and
+kept in link_dir/sir1 and link_dir/fs6 when a link_dir is given); over TCP
+the port stays the same and the next connection is served.
+"""
+from __future__ import annotations
+
+import os
+import threading
+from typing import Callable, Iterable
+
+from runtime.devices.astek_protocol import BAUD_RATE_CODE
+
+from .astek_emulator import AstekEmulator
+from .faults import FaultPlan, FaultSpec
+from .links import Link, PtyLink, TcpLink
+from .sir1_emulator import Sir1Emulator
+from .world import KinematicWorld, SharedWorld, World
+
+TRANSPORTS = ("pty", "tcp")
+LINK_NAMES = {"arm": "sir1", "sensor": "fs6"}
+
+
+class EmulatedCell:
+    def __init__(self, *, transport: str = "pty", world: World | None = None, arm_baud: int = 9600,
+                 sensor_baud: int = 9600, byte_timing: bool = True,
+                 faults: FaultPlan | Iterable[FaultSpec | str] = (), arm_port: int = 0,
+                 sensor_port: int = 0, noise_counts: float = 0.0, seed: int = 0,
+                 link_dir: str | None = None, tick_s: float = 0.0, check_client_baud: bool = True,
+                 on_url_change: Callable[[str, str], None] | None = None, arm_options: dict | None = None):
+        if transport not in TRANSPORTS:
+            raise ValueError(f"transport must be one of {TRANSPORTS}: {transport!r}")
+        for baud in (arm_baud, sensor_baud):
+            if baud not in BAUD_RATE_CODE:
+                raise ValueError(f"baud {baud} is not one of {sorted(BAUD_RATE_CODE)}")
+        self.transport = transport
+        self.faults = faults if isinstance(faults, FaultPlan) else FaultPlan(faults)
+        self.world = SharedWorld(world if world is not None else KinematicWorld())
+        self.on_url_change = on_url_change
+        self.tick_s = tick_s
+        links: dict[str, Link] = {}
+        try:
+            for name, baud, port in (("arm", arm_baud, arm_port), ("sensor", sensor_baud, sensor_port)):
+                if transport == "pty":
+                    path = os.path.join(link_dir, LINK_NAMES[name]) if link_dir else None
+                    links[name] = PtyLink(baud, byte_timing, check_client_baud=check_client_baud,
+                                          link_path=path)
+                else:
+                    links[name] = TcpLink(baud, byte_timing, port=port)
+                links[name].on_url_change = (lambda url, n=name: self._url_changed(n, url))
+        except OSError:
+            for link in links.values():
+                link.close()
+            raise
+        self.arm = Sir1Emulator(links["arm"], self.world, self.faults, **(arm_options or {}))
+        self.sensor = AstekEmulator(links["sensor"], self.world, self.faults,
+                                    noise_counts=noise_counts, seed=seed)
+        self._ticker: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._started = False
+
+    def _url_changed(self, name: str, url: str) -> None:
+        if self.on_url_change is not None:
+            self.on_url_change(name, url)
+
+    @property
+    def arm_url(self) -> str:
+        return self.arm.link.url
+
+    @property
+    def sensor_url(self) -> str:
+        return self.sensor.link.url
+
+    @property
+    def devices(self) -> dict:
+        return {"arm": self.arm, "sensor": self.sensor}
+
+    def errors(self) -> list[BaseException]:
+        return self.arm.errors + self.sensor.errors
+
+    def start(self) -> "EmulatedCell":
+        if not self._started:
+            self._started = True
+            self.arm.start()
+            self.sensor.start()
+            if self.tick_s > 0:   # a physics world keeps running when nobody asks
+                self._ticker = threading.Thread(target=self._tick, name="emulator-world", daemon=True)
+                self._ticker.start()
+        return self
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.tick_s):
+            self.world.tick()
+
+    def close(self) -> None:
+        self._stop.set()
+        self.arm.stop()
+        self.sensor.stop()
+        if self._ticker is not None:
+            self._ticker.join(5.0)
+            self._ticker = None
+        self.arm.link.close()
+        self.sensor.link.close()
+        self.world.close()
+
+    def __enter__(self) -> "EmulatedCell":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()

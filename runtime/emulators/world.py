@@ -1,0 +1,151 @@
+"""The world behind the emulated devices: where the arm is, what the sensor feels.
+
+The emulators know the serial protocols and nothing about physics; a World
+knows physics and nothing about bytes. The interface is small on purpose so a
+MuJoCo cell can replace the kinematic one and the serial path then sees real
+contact forces:
+
+    step_to(t)                  advance the world's clock to t (seconds since
+                                the cell started; never goes back)
+    arm_steps()                 absolute encoder counts (B, S, E, P, R, G) now
+    command_move(delta, levels) start a RELATIVE move of the six motors at the
+                                controller's speed levels (0..7); the call
+                                returns at once, the move takes time
+    arm_moving()                True until every motor has stopped
+    wrench()                    the true load on the sensor now: (Fx, Fy, Fz)
+                                N and (Mx, My, Mz) N·m at the sensor origin in
+                                sensor axes, before bias, frame shift,
+                                quantization and noise (the sensor adds those)
+    close()                     release resources
+
+The emulators call a World only through SharedWorld, which holds one lock
+for both devices and steps the world to the present before every query, so
+implementations need not be thread-safe and always answer "now".
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from abc import ABC, abstractmethod
+from typing import Callable, Sequence
+
+from runtime.devices.sir1_protocol import DEFAULT_MOTION, MotionModel
+
+WrenchSource = Callable[[float, tuple], Sequence[float]]   # (t, arm steps) -> wrench
+
+
+class World(ABC):
+    @abstractmethod
+    def step_to(self, t: float) -> None: ...
+
+    @abstractmethod
+    def arm_steps(self) -> tuple[int, ...]: ...
+
+    @abstractmethod
+    def command_move(self, delta: Sequence[int], levels: Sequence[int]) -> None: ...
+
+    @abstractmethod
+    def arm_moving(self) -> bool: ...
+
+    @abstractmethod
+    def wrench(self) -> tuple[float, ...]: ...
+
+    def close(self) -> None:
+        pass
+
+
+class KinematicWorld(World):
+    """Motors as ideal step counters at the MotionModel's rates; a wrench
+    that is zero, a constant, or a function of time and arm steps (tests)."""
+
+    def __init__(self, start_steps: Sequence[int] = (0,) * 6, *, motion: MotionModel = DEFAULT_MOTION,
+                 wrench: Sequence[float] | WrenchSource | None = None):
+        self.motion = motion
+        self.t = 0.0
+        # per motor: (t0, steps at t0, target, steps/s)
+        self._seg = [(0.0, int(s), int(s), 1.0) for s in start_steps]
+        self._end = 0.0
+        self.moves: list[tuple[int, ...]] = []      # every commanded delta, for tests
+        self.set_wrench(wrench)
+
+    def set_wrench(self, wrench: Sequence[float] | WrenchSource | None) -> None:
+        if wrench is None:
+            wrench = (0.0,) * 6
+        self._wrench = wrench if callable(wrench) else (lambda t, s, w=tuple(map(float, wrench)): w)
+
+    def step_to(self, t: float) -> None:
+        self.t = max(self.t, t)
+
+    def _at(self, i: int) -> int:
+        t0, s0, target, rate = self._seg[i]
+        if target == s0:
+            return s0
+        span = abs(target - s0)
+        done = self.t >= t0 + span / rate
+        n = span if done else min(span, math.floor(rate * (self.t - t0)))
+        return s0 + n if target > s0 else s0 - n
+
+    def arm_steps(self) -> tuple[int, ...]:
+        return tuple(self._at(i) for i in range(6))
+
+    def command_move(self, delta: Sequence[int], levels: Sequence[int]) -> None:
+        now = self.arm_steps()
+        rates = self.motion.rates(delta, levels)
+        self._seg = [(self.t, now[i], now[i] + int(delta[i]), rates[i]) for i in range(6)]
+        self._end = self.t + self.motion.duration(delta, levels)
+        self.moves.append(tuple(int(d) for d in delta))
+
+    def arm_moving(self) -> bool:
+        return self.t < self._end
+
+    def wrench(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in self._wrench(self.t, self.arm_steps()))
+
+
+class SharedWorld:
+    """One lock and one clock for the world both emulators share."""
+
+    def __init__(self, world: World, clock: Callable[[], float] | None = None):
+        self.world = world
+        self.lock = threading.RLock()
+        t0 = time.monotonic()
+        self.clock = clock or (lambda: time.monotonic() - t0)
+
+    def now(self) -> float:
+        return self.clock()
+
+    def tick(self) -> None:
+        with self.lock:
+            self.world.step_to(self.clock())
+
+    def _call(self, name: str, *args):
+        with self.lock:
+            self.world.step_to(self.clock())
+            return getattr(self.world, name)(*args)
+
+    def arm_steps(self) -> tuple[int, ...]:
+        return self._call("arm_steps")
+
+    def command_move(self, delta: Sequence[int], levels: Sequence[int]) -> None:
+        self._call("command_move", tuple(delta), tuple(levels))
+
+    def arm_moving(self) -> bool:
+        return self._call("arm_moving")
+
+    def wrench(self) -> tuple[float, ...]:
+        return self._call("wrench")
+
+    def close(self) -> None:
+        with self.lock:
+            self.world.close()
+
+
+WORLDS = {"kinematic": KinematicWorld}   # `tal emulate --world`; "sim" plugs in here later
+
+
+def make_world(name: str, **kw) -> World:
+    try:
+        return WORLDS[name](**kw)
+    except KeyError:
+        raise ValueError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}") from None
