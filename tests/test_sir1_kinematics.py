@@ -364,3 +364,14 @@ def test_non_finite_input_is_a_value_error_not_unreachable():
     assert not isinstance(info.value, Unreachable)
     with pytest.raises(ValueError):
         M.fk([0, 0, 0, 0])
+
+
+def test_module_step_limits_for_the_device_layer():
+    from runtime.robots import sir1
+    assert sir1.STEP_LIMITS == {"B": M.step_limits[0], "S": M.step_limits[1], "E": M.step_limits[2],
+                                "P": M.step_limits[3], "R": M.step_limits[4], "G": None}
+    assert sir1.LISTING_STEP_LIMITS["S"] == (-910, 1200)
+    steps = M.reach(350, 0, -150, 0, 180).steps   # the fixture pose is inside them
+    assert all(lo <= s <= hi for s, (lo, hi) in zip(steps, sir1.STEP_LIMITS.values()))
+    with pytest.raises(AttributeError):
+        sir1.NO_SUCH_THING

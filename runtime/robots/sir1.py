@@ -696,3 +696,16 @@ def default_model() -> Sir1Model:
 def fine_motion_table(joints_deg, **options) -> tuple[FineMove, ...]:
     """Sir1Model.fine_motion_table on the default model."""
     return default_model().fine_motion_table(joints_deg, **options)
+
+
+def __getattr__(name: str):
+    """STEP_LIMITS / LISTING_STEP_LIMITS: {letter: (lo, hi)} of the default
+    model, for the device layer (the gripper has none: None). Computed on
+    first use, so importing this module reads no file."""
+    if name in ("STEP_LIMITS", "LISTING_STEP_LIMITS"):
+        model = default_model()
+        limits = model.step_limits if name == "STEP_LIMITS" else model.listing_step_limits
+        out = {m.letter: lim for m, lim in zip(model.motors, limits)}
+        out[model.gripper_letter] = None
+        return out
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
