@@ -375,3 +375,18 @@ def test_module_step_limits_for_the_device_layer():
     assert all(lo <= s <= hi for s, (lo, hi) in zip(steps, sir1.STEP_LIMITS.values()))
     with pytest.raises(AttributeError):
         sir1.NO_SUCH_THING
+
+
+def test_point_velocity_matches_finite_differences_of_fk():
+    q = np.array([20.0, -10.0, 80.0, 100.0, 30.0])
+    rates = np.array([5.0, -3.0, 7.0, 2.0, -11.0])     # deg/s
+    tip = np.array([10.0, -5.0, 60.0])                 # a point in {W}, mm
+    h = 1e-6
+
+    def point(t):
+        p = M.fk(q + rates * t)
+        return p.xyz_mm + p.rotation @ tip
+
+    numeric = (point(h) - point(-h)) / (2 * h)
+    np.testing.assert_allclose(M.point_velocity_mm_s(q, rates, tip), numeric, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(M.point_velocity_mm_s(q, rates), M.jacobian(q)[:3] @ rates, atol=1e-9)

@@ -431,6 +431,22 @@ class Sir1Model:
         jac[4] = (0.0, 1.0, 1.0, 1.0, 0.0)
         return jac
 
+    def point_velocity_mm_s(self, joints_deg, rates_deg_s, offset_in_hand_mm=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Velocity in {B} (mm/s) of a point fixed in the hand frame {W}
+        (e.g. the finger tips, whose speed §2.4 caps at max_tip_speed_mm_s)
+        when the joints turn at `rates_deg_s`."""
+        q = _finite_vector(joints_deg, 5, "joints")
+        rates = np.radians(_finite_vector(rates_deg_s, 5, "joint rates"))
+        pose = self.fk(q)
+        jac = self.jacobian(q)
+        v_wrist = jac[0:3] @ np.degrees(rates)
+        c1, s1 = math.cos(math.radians(q[0])), math.sin(math.radians(q[0]))
+        shoulder_axis = np.array([-s1, c1, 0.0])          # z1 = z2 = z3 of the D-H frames
+        omega = (np.array([0.0, 0.0, 1.0]) * rates[0] + shoulder_axis * (rates[1] + rates[2] + rates[3])
+                 + pose.rotation[:, 2] * rates[4])          # joint 5 turns about the approach vector
+        arm = pose.rotation @ np.asarray(offset_in_hand_mm, dtype=float)
+        return v_wrist + np.cross(omega, arm)
+
     # ---------------------------------------------------- motors, steps
     def motor_angles(self, joints_deg) -> np.ndarray:
         """ν = coupling·θ: what each motor sets (the elbow: θ2 + θ3)."""
