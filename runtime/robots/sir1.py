@@ -231,10 +231,12 @@ class Sir1Model:
         self.source = source
         try:
             self._load(data)
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, RobotDataError):
-                raise
-            raise RobotDataError(f"{source}: {exc!r}") from exc
+        except RobotDataError:
+            raise
+        except KeyError as exc:
+            raise RobotDataError(f"{source}: missing key {exc.args[0]!r}") from exc
+        except (TypeError, ValueError) as exc:
+            raise RobotDataError(f"{source}: {exc}") from exc
 
     # ------------------------------------------------------------ data
     def _load(self, data: dict) -> None:
