@@ -20,21 +20,10 @@ from typing import Sequence
 from . import sir1_protocol as p
 from .errors import DeviceError, DeviceTimeout, LimitExceeded, ProtocolError, StaleData
 from .serial_line import SerialLine
+from .sir1_model import controller_limits, motion_model
 
 log = logging.getLogger(__name__)
 DEVICE = "SIR-1"
-
-
-def default_limits() -> dict:
-    """The step limits: from the robot model when it provides them."""
-    try:  # the robot model (runtime.robots.sir1) is the better home for them
-        from runtime.robots import sir1 as robot  # noqa: PLC0415
-        limits = getattr(robot, "STEP_LIMITS", None)
-        if isinstance(limits, dict) and set(p.JOINTS[:5]) <= set(limits):
-            return {j: (tuple(limits[j]) if limits.get(j) is not None else None) for j in p.JOINTS}
-    except Exception:  # noqa: BLE001 - a broken or absent model must not stop the driver
-        pass
-    return dict(p.STEP_LIMITS)
 
 
 class Sir1Driver:
@@ -45,13 +34,13 @@ class Sir1Driver:
     """
 
     def __init__(self, url: str, baud: int = 9600, timeout_s: float = 1.0, *, retries: int = 2,
-                 move_timeout_factor: float = 2.0, motion: p.MotionModel = p.DEFAULT_MOTION,
+                 move_timeout_factor: float = 2.0, motion: p.MotionModel | None = None,
                  limits: dict | None = None):
         self._line = SerialLine(url, baud, timeout_s, device=DEVICE)
         self.retries = int(retries)
         self.move_timeout_factor = float(move_timeout_factor)
-        self.motion = motion
-        self.limits = limits if limits is not None else default_limits()
+        self.motion = motion if motion is not None else motion_model()
+        self.limits = limits if limits is not None else controller_limits()
         self._levels: tuple[int, ...] | None = None   # None: unknown, bound moves at level 0
         self._stale_guard: bytes | None = None        # READ reply from before a confirmed move
 

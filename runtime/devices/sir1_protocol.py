@@ -41,9 +41,12 @@ choice:
       43 bytes: "     0,   120,  -910,     0,     0,     0\r?".
     * A command the controller cannot parse: 'E0' CR LF '?'.
 
-Software step limits: Appendix D's user program (base +-600, shoulder
--910..1200, elbow -810..1270, pitch -280..630, roll -280..490). The thesis
-gives none for the gripper; we apply none.
+Software step limits: the limits in force come from the robot model
+(runtime.devices.sir1_model.controller_limits(): Table 4.1's ranges in steps);
+STEP_LIMITS below holds Appendix D's listing limits (base +-600, shoulder
+-910..1200, elbow -810..1270, pitch -280..630, roll -280..490), the fallback
+when the model cannot be loaded. The thesis gives none for the gripper; we
+apply none.
 
 Motion timing (the thesis gives only the 460 mm/s finger-tip maximum, §2.4):
 see MotionModel. It is shared by the emulator's kinematic world (how long a
@@ -63,7 +66,7 @@ JOINT_NAMES = ("BASE", "SHOULDER", "ELBOW", "WRIST PITCH", "WRIST ROLL", "GRIPPE
 AXES = JOINTS + ("X", "Y")                       # X, Y: the output ports of Appendix A
 MOTOR_BITS = {"B": 1, "S": 2, "E": 4, "P": 8, "R": 16, "G": 32, "X": 64, "Y": 128}
 
-# (low, high) steps, inclusive; None = no software limit. Appendix D.
+# (low, high) steps, inclusive; None = no software limit. Appendix D (fallback only).
 STEP_LIMITS: dict[str, tuple[int, int] | None] = {
     "B": (-600, 600),
     "S": (-910, 1200),

@@ -100,6 +100,8 @@ class EmulatedCell:
 
     def close(self) -> None:
         self._stop.set()
+        self.arm.request_stop()          # both at once, then wait for both
+        self.sensor.request_stop()
         self.arm.stop()
         self.sensor.stop()
         if self._ticker is not None:

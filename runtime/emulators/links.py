@@ -81,6 +81,34 @@ class Link(ABC):
         self.pacer = Pacer(baud, byte_timing)
         self.dropped = 0          # output bytes nobody could take
         self.on_url_change: Callable[[str], None] | None = None
+        # a pipe in every select, so stopping the device wakes it at once
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_r, False)
+        os.set_blocking(self._wake_w, False)
+
+    def interrupt(self) -> None:
+        """Wake a recv() that is waiting (the device is stopping)."""
+        try:
+            os.write(self._wake_w, b"x")
+        except OSError:
+            pass
+
+    def _woken(self, ready) -> bool:
+        if self._wake_r in ready:
+            try:
+                os.read(self._wake_r, 64)
+            except OSError:
+                pass
+            return True
+        return False
+
+    def _close_wake(self) -> None:
+        for fd in (self._wake_r, self._wake_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self._wake_r = self._wake_w = -1
 
     @property
     def baud(self) -> int:
@@ -174,8 +202,8 @@ class PtyLink(Link):
     def recv(self, timeout: float) -> bytes:
         if self._master < 0:
             return b""
-        ready, _, _ = select.select([self._master], [], [], max(0.0, timeout))
-        if not ready:
+        ready, _, _ = select.select([self._master, self._wake_r], [], [], max(0.0, timeout))
+        if self._woken(ready) or self._master not in ready:
             return b""
         try:
             data = os.read(self._master, 4096)
@@ -216,6 +244,7 @@ class PtyLink(Link):
 
     def close(self) -> None:
         self._close_fds()
+        self._close_wake()
         if self.link_path:
             try:
                 if os.path.islink(self.link_path):
@@ -266,8 +295,10 @@ class TcpLink(Link):
     def recv(self, timeout: float) -> bytes:
         if self._srv.fileno() < 0:
             return b""
-        socks = [self._srv] + ([self._client] if self._client else [])
+        socks = [self._srv, self._wake_r] + ([self._client] if self._client else [])
         ready, _, _ = select.select(socks, [], [], max(0.0, timeout))
+        if self._woken(ready):
+            return b""
         if self._srv in ready:
             self._accept()
         if self._client is not None and self._client in ready:
@@ -315,3 +346,4 @@ class TcpLink(Link):
     def close(self) -> None:
         self._hang_up()
         self._srv.close()
+        self._close_wake()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from runtime.devices import sir1_protocol as p
 from runtime.devices.errors import ProtocolError
+from runtime.devices.sir1_model import controller_limits
 
 from .device import DeviceEmulator
 from .faults import FaultPlan, FaultSpec
@@ -26,7 +27,7 @@ class Sir1Emulator(DeviceEmulator):
         super().__init__(link, world, faults)
         self.host_mode = host_mode      # False: the controller ignores the host (thesis open_com1)
         self.status = status
-        self.limits = limits if limits is not None else dict(p.STEP_LIMITS)
+        self.limits = limits if limits is not None else controller_limits()
         self.levels = [speed] * 8
         self.ports = [0, 0]
         self._last: dict[str, bytes] = {}

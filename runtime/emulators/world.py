@@ -30,7 +30,8 @@ import time
 from abc import ABC, abstractmethod
 from typing import Callable, Sequence
 
-from runtime.devices.sir1_protocol import DEFAULT_MOTION, MotionModel
+from runtime.devices.sir1_model import motion_model
+from runtime.devices.sir1_protocol import MotionModel
 
 WrenchSource = Callable[[float, tuple], Sequence[float]]   # (t, arm steps) -> wrench
 
@@ -59,9 +60,9 @@ class KinematicWorld(World):
     """Motors as ideal step counters at the MotionModel's rates; a wrench
     that is zero, a constant, or a function of time and arm steps (tests)."""
 
-    def __init__(self, start_steps: Sequence[int] = (0,) * 6, *, motion: MotionModel = DEFAULT_MOTION,
+    def __init__(self, start_steps: Sequence[int] = (0,) * 6, *, motion: MotionModel | None = None,
                  wrench: Sequence[float] | WrenchSource | None = None):
-        self.motion = motion
+        self.motion = motion if motion is not None else motion_model()
         self.t = 0.0
         # per motor: (t0, steps at t0, target, steps/s)
         self._seg = [(0.0, int(s), int(s), 1.0) for s in start_steps]
