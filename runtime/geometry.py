@@ -5,6 +5,8 @@ R = Rz(yaw) · Ry(pitch) · Rx(roll), the RPY convention of eq. 4.30.
 """
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,10 +40,12 @@ def transform(xyz=(0.0, 0.0, 0.0), rotation=None) -> np.ndarray:
 
 
 def inverse(t: np.ndarray) -> np.ndarray:
-    r = t[:3, :3]
-    out = np.eye(4)
-    out[:3, :3] = r.T
-    out[:3, 3] = -r.T @ t[:3, 3]
+    """Inverse of a rigid transform: (R, p) -> (Rᵀ, -Rᵀp)."""
+    rt = t[:3, :3].T
+    out = np.zeros((4, 4))
+    out[:3, :3] = rt
+    out[:3, 3] = -(rt @ t[:3, 3])
+    out[3, 3] = 1.0
     return out
 
 
@@ -59,22 +63,30 @@ class Frame:
     rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def matrix(self) -> np.ndarray:
-        return transform(self.xyz_mm, rpy_matrix(*self.rpy_deg))
+        return _frame_matrix(tuple(self.xyz_mm), tuple(self.rpy_deg))
+
+
+@functools.lru_cache(maxsize=4096)
+def _frame_matrix(xyz, rpy) -> np.ndarray:
+    m = transform(xyz, rpy_matrix(*rpy))
+    m.flags.writeable = False     # shared by every caller: nobody may change it
+    return m
 
 
 def hand_roll_pitch(rotation: np.ndarray) -> tuple[float, float, float]:
     """Roll α and pitch β of a hand rotation for the 5-DOF SIR-1 (eq. 4.31–4.32, γ = 0).
 
-    Returns (roll_deg, pitch_deg, residual): residual is how far (in degrees) the
-    rotation is from one with γ = 0, i.e. from what a 5-DOF arm can take.
+    Returns (roll_deg, pitch_deg, residual): residual is the γ (degrees) the
+    rotation would need, i.e. how far it is from what a 5-DOF arm can take.
+    With R = Rz(α)·Ry(β)·Rx(γ) the orientation vector's z is o_z = cos β · sin γ,
+    so γ = 0 exactly when o_z = 0 (at β = ±90° any γ folds into α).
     """
-    n, o, a = rotation[:, 0], rotation[:, 1], rotation[:, 2]
-    alpha = np.degrees(np.arctan2(-o[0], o[1]))
-    beta = np.degrees(np.arctan2(-n[2], a[2]))
-    alpha, beta = _wrap(alpha), _wrap(beta)
-    rebuilt = rot_z(alpha) @ rot_y(beta)
-    cos_err = np.clip((np.trace(rebuilt.T @ rotation) - 1.0) / 2.0, -1.0, 1.0)
-    return float(alpha), float(beta), float(np.degrees(np.arccos(cos_err)))
+    r = rotation.tolist()
+    nz, ox, oy, oz, az = r[2][0], r[0][1], r[1][1], r[2][1], r[2][2]
+    alpha = _wrap(math.degrees(math.atan2(-ox, oy)))
+    beta = _wrap(math.degrees(math.atan2(-nz, az)))
+    residual = math.degrees(math.asin(min(1.0, abs(oz))))
+    return alpha, beta, residual
 
 
 def _wrap(deg: float) -> float:

@@ -22,6 +22,7 @@ Text form, one primitive a line:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import re
 from dataclasses import dataclass, field, fields
@@ -40,12 +41,20 @@ class Primitive:
     line: int
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, float) or (isinstance(v, int) and f.type in ("float",)):
-                object.__setattr__(self, f.name, _q(v))
-            elif isinstance(v, (tuple, list)) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v) and "float" in str(f.type):
-                object.__setattr__(self, f.name, tuple(_q(x) for x in v))
+        d = self.__dict__   # frozen: write through the instance dict, once, at creation
+        scalars, vectors = _float_fields(type(self))
+        for name in scalars:
+            d[name] = round(d[name], 3) + 0.0          # + 0.0: ints become floats, -0.0 becomes 0.0
+        for name in vectors:
+            d[name] = tuple([round(x, 3) + 0.0 for x in d[name]])
+
+
+@functools.lru_cache(maxsize=None)
+def _float_fields(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Names of a primitive's float fields and float-tuple fields (rounded to 3 decimals)."""
+    scalars = tuple(f.name for f in fields(cls) if f.type == "float")
+    vectors = tuple(f.name for f in fields(cls) if str(f.type).startswith("tuple[float"))
+    return scalars, vectors
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -217,25 +226,38 @@ _WORD = re.compile(r"[A-Za-z0-9_.:+-]+")
 
 
 def _fmt(v) -> str:
+    t = type(v)
+    if t is float:
+        return f"{v:.3f}"
+    if t is tuple:
+        return "[" + ",".join(f"{x:.3f}" if type(x) is float else _fmt(x) for x in v) + "]"
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.3f}"
     if isinstance(v, int):
         return str(v)
     if isinstance(v, tuple):
         return "[" + ",".join(_fmt(x) for x in v) + "]"
-    s = str(v)
+    return _fmt_str(str(v))
+
+
+@functools.lru_cache(maxsize=4096)
+def _fmt_str(s: str) -> str:
     return s if s and _WORD.fullmatch(s) else json.dumps(s)
+
+
+@functools.lru_cache(maxsize=None)
+def _text_fields(cls) -> tuple[tuple[str, object], ...]:
+    return tuple((f.name, f.default) for f in fields(cls) if f.name != "line")
 
 
 def primitive_text(p: Primitive) -> str:
     parts = [f"L{p.line}", p.KIND]
-    for f in fields(p):
-        v = getattr(p, f.name)
-        if f.name == "line" or (f.default is not dataclasses.MISSING and v == f.default):
+    d = p.__dict__
+    for name, default in _text_fields(type(p)):
+        v = d[name]
+        if default is not dataclasses.MISSING and v == default:
             continue   # fields at their default are left out: shorter lines, same plan
-        parts.append(f"{f.name}={_fmt(v)}")
+        parts.append(f"{name}={_fmt(v)}")
     return " ".join(parts)
 
 

@@ -328,6 +328,7 @@ class Checker:
             del st.occupied[asm.name]
             del st.in_assembly[obj]
             st.removed[obj] = line
+            st.used.pop(obj, None)      # it is back on the conveyor and may be presented again
 
 
 def standout_mm(cell: Cell, side: Side) -> float:

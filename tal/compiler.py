@@ -42,7 +42,8 @@ class Compilation:
         parts = []
         if self.cell_error is not None:
             parts.append(str(self.cell_error))
-        parts.extend(d.render(self.text, self.file) for d in sorted(self.diagnostics, key=sort_key))
+        lines = self.text.splitlines()
+        parts.extend(d.render(lines, self.file) for d in sorted(self.diagnostics, key=sort_key))
         return "\n".join(parts)
 
 

@@ -40,8 +40,8 @@ class Diagnostic:
         f = file if file is not None else self.file
         return f"{f}:{self.span.line}:{self.span.column}: {self.severity}: {self.message}"
 
-    def render(self, text: str, file: str | None = None) -> str:
-        lines = text.splitlines()
+    def render(self, text: str | list[str], file: str | None = None) -> str:
+        lines = text.splitlines() if isinstance(text, str) else text
         out = [self.header(file)]
         ln = self.span.line
         if 1 <= ln <= len(lines):

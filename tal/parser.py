@@ -29,9 +29,6 @@ def grammar_text() -> str:
         return (Path(__file__).resolve().parent.parent / "grammar" / "tal.lark").read_text(encoding="utf-8")
 
 
-@functools.lru_cache(maxsize=1)
-def lark_parser() -> Lark:
-    return Lark(grammar_text(), parser="lalr", propagate_positions=True, maybe_placeholders=False)
 
 
 _QUANTITY = re.compile(r"([-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*(.*)")
@@ -49,35 +46,50 @@ class _ToAst(Transformer):
         cell, string = items
         return Header(str(string)[1:-1], Span(cell.line, cell.column, string.end_line, string.end_column))
 
-    def verb(self, items):
-        return _word(items[0])
-
-    object = side = relation = modifier = verb
-
-    def op(self, items):
-        return _word(items[0])
-
-    def value(self, items):
-        tok = items[0]
+    def constraint(self, items):
+        name_tok, op_tok, tok = items
+        name = _word(name_tok)
         span = Span.of(tok)
         if tok.type == "QUANTITY":
             m = _QUANTITY.fullmatch(str(tok))
-            return Value(str(tok), span, float(m.group(1)), m.group(2) or None, None)
-        return Value(str(tok), span, None, None, str(tok).upper())
-
-    def constraint(self, items):
-        name_tok, op, value = items
-        name = _word(name_tok)
-        return Constraint(name, op, value, Span(name.span.line, name.span.column, value.span.end_line, value.span.end_column))
+            value = Value(str(tok), span, float(m.group(1)), m.group(2) or None, None)
+        else:
+            value = Value(str(tok), span, None, None, str(tok).upper())
+        return Constraint(name, _word(op_tok), value, Span(name.span.line, name.span.column, span.end_line, span.end_column))
 
     def instruction(self, items):
-        verb, obj, side, rel, asm = items[:5]
+        verb, obj, side, rel, asm = (_word(t) for t in items[:5])
         rest = items[5:]
-        modifier = rest[0] if rest and isinstance(rest[0], Word) else None
+        modifier = _word(rest[0]) if rest and isinstance(rest[0], Token) else None
         constraints = tuple(c for c in rest if isinstance(c, Constraint))
         last = constraints[-1].span if constraints else (modifier or asm).span
         return Instruction(verb, obj, side, rel, asm, modifier, constraints,
                            Span(verb.span.line, verb.span.column, last.end_line, last.end_column))
+
+
+@functools.lru_cache(maxsize=1)
+def lark_parser() -> Lark:
+    # The AST is built while parsing (no parse tree in between), and every node's
+    # span is taken from its tokens, which always carry line and column; copying
+    # positions into tree meta as well (propagate_positions) would add 20 % to
+    # the parse and serve no one.
+    return Lark(grammar_text(), parser="lalr", propagate_positions=False, maybe_placeholders=False,
+                transformer=_ToAst(), cache=_cache_file())
+
+
+def _cache_file() -> str | bool:
+    """Lark's compiled-grammar cache, in the user's cache folder when there is one to write."""
+    import os
+    import tempfile
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    for folder in (os.path.join(base, "tal"), os.path.join(tempfile.gettempdir(), f"tal-{os.getuid()}")):
+        try:
+            os.makedirs(folder, exist_ok=True)
+            if os.access(folder, os.W_OK):
+                return os.path.join(folder, "grammar-lalr.cache")
+        except OSError:
+            continue
+    return False
 
 
 def _build(statements) -> Program:
@@ -90,7 +102,7 @@ def parse(text: str) -> tuple[Program, list[Diagnostic]]:
     parser = lark_parser()
     src = text if text.endswith("\n") else text + "\n"
     try:
-        return _build(_ToAst().transform(parser.parse(src))), []
+        return _build(parser.parse(src)), []
     except UnexpectedInput:
         pass
     statements, diags = [], []
@@ -102,7 +114,7 @@ def parse(text: str) -> tuple[Program, list[Diagnostic]]:
         except UnexpectedInput as exc:
             diags.append(_syntax_error(exc, line, n))
             continue
-        statements.extend(_ToAst().transform(tree))
+        statements.extend(tree)
     return _build(statements), diags
 
 

@@ -41,6 +41,7 @@ class _Ctx:
     world: _World
     prims: list = field(default_factory=list)
     flipped: bool = False    # FLIP_OVER: after the flip the part is held from its other side
+    cache: dict = field(default_factory=dict)   # wrist poses already solved (shared by all tasks)
 
     # ---- numbers ------------------------------------------------------
     @property
@@ -117,8 +118,23 @@ class _Ctx:
     def emit(self, prim_cls, **kw):
         self.prims.append(prim_cls(line=self.task.line, **kw))
 
-    def move(self, wrist: np.ndarray, why: str, grant: str = ""):
-        self.emit(P.MoveFree, wrist=pose5(wrist, self.task), speed_mm_s=self.speed, grant=grant, why=why)
+    def move_to_target(self, lift_mm: float, why: str):
+        """Free motion with the held side lift_mm above the assembly side."""
+        key = ("T", self.target.name, self.held.name, self.task.relation, self.flipped, lift_mm,
+               self.world.poses[self.target.obj].tobytes())
+        if key not in self.cache:
+            self.cache[key] = pose5(self.wrist_at_target(lift_mm), self.task)
+        self._move(self.cache[key], why, "")
+
+    def move_to_object(self, obj_pose: np.ndarray, lift_mm: float, why: str, grant: str = ""):
+        """Free motion to grasp (lift_mm = 0) or hover over a part whose frame is at obj_pose."""
+        key = ("O", self.task.obj, self.flipped, lift_mm, obj_pose.tobytes())
+        if key not in self.cache:
+            self.cache[key] = pose5(self.wrist_at_object(obj_pose, lift_mm), self.task)
+        self._move(self.cache[key], why, grant)
+
+    def _move(self, wrist5, why: str, grant: str):
+        self.emit(P.MoveFree, wrist=wrist5, speed_mm_s=self.speed, grant=grant, why=why)
 
     def width(self) -> float:
         o = self.cell.objects[self.task.obj]
@@ -142,10 +158,10 @@ def fetch(c: _Ctx):
     nominal = c.world.poses[obj]
     up = c.approach_mm()
     c.emit(P.Request, obj=obj)
-    c.move(c.wrist_at_object(nominal, up), "approach", grant=obj)
-    c.move(c.wrist_at_object(nominal, 0.0), "grasp", grant=obj)
+    c.move_to_object(nominal, up, "approach", grant=obj)
+    c.move_to_object(nominal, 0.0, "grasp", grant=obj)
     c.emit(P.Grasp, obj=obj, width_mm=c.width())
-    c.move(c.wrist_at_object(nominal, up), "lift", grant=obj)
+    c.move_to_object(nominal, up, "lift", grant=obj)
 
 
 def pick_assembled(c: _Ctx):
@@ -153,15 +169,15 @@ def pick_assembled(c: _Ctx):
     obj = c.task.obj
     pose = c.world.poses[obj]
     up = c.approach_mm()
-    c.move(c.wrist_at_object(pose, up), "approach")
-    c.move(c.wrist_at_object(pose, 0.0), "grasp")
+    c.move_to_object(pose, up, "approach")
+    c.move_to_object(pose, 0.0, "grasp")
     c.emit(P.Grasp, obj=obj, width_mm=c.width())
 
 
 def position(c: _Ctx) -> float:
     """Orient and position {P} over {H} (Fig 2.4 step 3); returns the approach distance."""
     up = c.approach_mm()
-    c.move(c.wrist_at_target(up), "transfer")
+    c.move_to_target(up, "transfer")
     return up
 
 
@@ -171,7 +187,7 @@ def contact(c: _Ctx, up: float, stop_force: float):
         c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=up + _contact_margin(c), speed_mm_s=c.mate_speed,
                stop_force_n=stop_force, contact=True, why="contact")
     else:
-        c.move(c.wrist_at_target(0.0), "position")
+        c.move_to_target(0.0, "position")
 
 
 # A guarded move may run this far past the nominal contact before it reports
@@ -184,11 +200,10 @@ def _contact_margin(c: _Ctx) -> float:
     return max(o.location.noise_mm, c.cell.objects[c.target.obj].location.noise_mm, MIN_OVERTRAVEL_MM)
 
 
-def release_and_retract(c: _Ctx, depth_mm: float, up: float, removed: bool = False):
+def release_and_retract(c: _Ctx, depth_mm: float, up: float):
     c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
-    c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side,
-           removed=removed)
-    c.move(c.wrist_at_target(up) if not removed else _away_wrist(c, up), "retract")
+    c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side)
+    c.move_to_target(up, "retract")
 
 
 def settle(c: _Ctx, depth_mm: float):
@@ -196,11 +211,6 @@ def settle(c: _Ctx, depth_mm: float):
     obj_side = c.held.pose.matrix()
     c.world.poses[c.task.obj] = (c.target_in_base() @ geometry.translate(0, 0, -depth_mm) @ c.relation_turn()
                                  @ geometry.inverse(obj_side))
-
-
-def _away_wrist(c: _Ctx, up: float) -> np.ndarray:
-    """Where a removed part is put down: back at the conveyor's pick position."""
-    return c.wrist_at_object(_conveyor_put_pose(c), up)
 
 
 def _conveyor_put_pose(c: _Ctx) -> np.ndarray:
@@ -321,12 +331,12 @@ def _engaged_mm(c: _Ctx) -> float:
 
 def _take_away(c: _Ctx, up: float):
     put = _conveyor_put_pose(c)
-    c.move(c.wrist_at_object(put, up), "away")
-    c.move(c.wrist_at_object(put, 0.0), "put_down")
+    c.move_to_object(put, up, "away")
+    c.move_to_object(put, 0.0, "put_down")
     c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
     c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side,
            removed=True)
-    c.move(c.wrist_at_object(put, up), "retract")
+    c.move_to_object(put, up, "retract")
     c.world.poses[c.task.obj] = put
 
 
@@ -400,13 +410,35 @@ def initial_world(cell: Cell) -> _World:
 def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, list[Diagnostic]]:
     world = initial_world(cell)
     steps, diags = [], []
+    poses: dict = {}
+    # An expansion depends only on the task (less its line) and where its two parts are, so a
+    # task that comes again in the same situation is expanded once (long programs repeat a lot).
+    memo: dict = {}
     for t in tasks:
-        ctx = _Ctx(cell, t, world)
-        try:
-            EXPANSIONS[t.verb](ctx)
-        except PlanningError as exc:
-            diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
-            continue
-        steps.append(P.Step(t.line, t.source, tuple(ctx.prims)))
+        host = cell.sides[t.asm_side].obj
+        key = (t.verb, t.obj, t.obj_side, t.relation, t.asm_side, t.modifier, tuple(sorted(t.params.items())),
+               world.poses[t.obj].tobytes(), world.poses[host].tobytes())
+        hit = memo.get(key)
+        if hit is None:
+            ctx = _Ctx(cell, t, world, cache=poses)
+            try:
+                EXPANSIONS[t.verb](ctx)
+            except PlanningError as exc:
+                diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
+                continue
+            hit = memo[key] = (tuple(ctx.prims), world.poses[t.obj])
+            prims = hit[0]
+        else:
+            prims = tuple(_relined(p, t.line) for p in hit[0])
+            world.poses[t.obj] = hit[1]
+        steps.append(P.Step(t.line, t.source, prims))
     return P.Plan(cell.name, cell_path, tuple(steps)), diags
+
+
+def _relined(p: P.Primitive, line: int) -> P.Primitive:
+    """The same primitive on another line (its values are already rounded: no __post_init__ again)."""
+    q = object.__new__(type(p))
+    q.__dict__.update(p.__dict__)
+    q.__dict__["line"] = line
+    return q
 

@@ -6,8 +6,6 @@ or a joint beyond its limit becomes a diagnostic on the instruction's line.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from runtime import plan as P
 from runtime.cellmodel import Cell
 from tal.diagnostics import Diagnostic, Span
@@ -24,20 +22,23 @@ def _model():
 
 
 def poses_of(plan: P.Plan):
-    """(line, why, wrist pose) for every pose the plan will command, in order."""
+    """(line, why, wrist pose) for every pose the plan will command, in order.
+
+    A contact primitive's pose is where it would end: the last free-motion pose
+    moved along its direction by its full distance (the deepest it may go).
+    """
     last = None
     for prim in plan.primitives:
-        if isinstance(prim, P.MoveFree):
-            last = np.array(prim.wrist, dtype=float)
-            yield prim.line, prim.why, tuple(last)
+        if type(prim) is P.MoveFree:
+            last = prim.wrist
+            yield prim.line, prim.why, last
         elif isinstance(prim, _DEPTH_PRIMITIVES) and last is not None:
-            d = np.array(getattr(prim, "direction", (0.0, 0.0, -1.0)), dtype=float)
-            dist = getattr(prim, "distance_mm", None) or getattr(prim, "depth_mm", 0.0)
-            if isinstance(prim, P.Insert):
-                dist = prim.depth_mm
-            end = last.copy()
-            end[:3] = last[:3] + d * dist
-            yield prim.line, prim.KIND.lower(), tuple(end)
+            dx, dy, dz = getattr(prim, "direction", (0.0, 0.0, -1.0))
+            dist = prim.depth_mm if type(prim) is P.Insert else prim.distance_mm if hasattr(prim, "distance_mm") else 0.0
+            if type(prim) is P.Screw:
+                dist = prim.turns * prim.pitch_mm
+            x, y, z, roll, pitch = last
+            yield prim.line, prim.KIND.lower(), (round(x + dx * dist, 3), round(y + dy * dist, 3), round(z + dz * dist, 3), roll, pitch)
 
 
 def reach_diagnostics(cell: Cell, plan: P.Plan) -> list[Diagnostic]:
@@ -46,10 +47,16 @@ def reach_diagnostics(cell: Cell, plan: P.Plan) -> list[Diagnostic]:
         return []
     from runtime.robots.sir1 import Unreachable
     diags, seen = [], set()
+    verdict: dict[tuple, Unreachable | None] = {}   # programs revisit the same poses: solve each once
     for line, why, pose in poses_of(plan):
-        try:
-            model.reach(*pose)
-        except Unreachable as exc:
+        if pose not in verdict:
+            try:
+                model.reach(*pose)
+                verdict[pose] = None
+            except Unreachable as exc:
+                verdict[pose] = exc
+        exc = verdict[pose]
+        if exc is not None:
             if line in seen:
                 continue
             seen.add(line)
