@@ -1,0 +1,798 @@
+"""The thesis cell in MuJoCo, built with mujoco.MjSpec from the cell model.
+
+    sim = SimCell.from_cell(load_cell("programs/cells/thesis.toml"), seed=1)
+    seen = sim.present("PEG3")           # the part appears on the conveyor
+    ... drive the arm to it ...
+    sim.grasp("PEG3")                    # False: OBJFAIL
+    sim.reset_bias(); sim.sensor_wrench("BLOCKS_SIDE4")
+
+Units at this interface: mm, degrees, N, N·m, seconds; frames are 4×4
+matrices in mm or runtime.geometry.Frame. Inside MuJoCo everything is SI.
+
+What is in the world (§2.2, §4.2, §5.4.1):
+  * the SIR-1 from the robot model's D-H data, with its passive compliance
+    (arm.py);
+  * the fixed objects (fixture table, block) as static boxes, the block's
+    holes cut as rings of facets that turn to face the peg (hole.py);
+  * the FS6-120A between the fixture and the part with the hole (§3.2.2 ii):
+    the objects standing on it are the ones whose load it reads (fs6.py);
+  * the conveyor, where presented parts appear at their pose plus seeded
+    scatter; parts not yet presented wait off-stage, weightless and without
+    contacts;
+  * a grasp is a weld between the wrist and the part, switched on at GRASP.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from runtime import geometry as G
+from runtime.geometry import Frame
+from runtime.robots.sir1 import Sir1Model, default_model
+from runtime.sim import arm as arm_mod
+from runtime.sim import hole as hole_mod
+from runtime.sim import settings as S
+from runtime.sim.fs6 import FS6
+from runtime.sim.tiling import tile_rectangle
+
+MM = 1e-3
+
+# Where a presented part lands around its nominal pose before the vision system
+# measures it (the cell model gives only the vision system's error). The
+# conveyor's end stop puts parts within a few mm.
+SCATTER_MM = 2.0
+SCATTER_DEG = 5.0
+# What the open gripper can close on (§6: not around the part -> OBJFAIL).
+GRASP_CAPTURE_MM = 3.0      # across the jaws' axis
+GRASP_AXIAL_MM = 5.0        # along the approach
+GRASP_TILT_DEG = 5.0        # approach vector against the part's grasp axis
+GRASP_TURN_DEG = 10.0       # boxes only: jaws across the part (mod 180°)
+
+SENSOR_RADIUS_MM = 50.0
+CONVEYOR = dict(length_mm=600.0, width_mm=120.0, thickness_mm=20.0, beyond_end_mm=60.0)
+FLOOR_BELOW_BASE_MM = 1000.0
+PARKING_XYZ_M = (-3.0, -3.0, 0.5)
+
+
+class SimError(RuntimeError):
+    """A request the simulated cell cannot carry out (unknown part, held part…)."""
+
+
+@dataclass
+class SimObject:
+    name: str
+    obj: object                  # runtime.cellmodel.Obj
+    body: int                    # MuJoCo body id (-1 for static objects)
+    geoms: list[int]
+    movable: bool
+    weld: int = -1               # grasp weld equality id
+    state: str = "parked"        # parked | placed | held | fixed
+    park_index: int = 0
+
+
+@dataclass
+class SimHole:
+    side: str
+    index: int                   # pattern index
+    mocap: int                   # mocap id of the rings
+    T: np.ndarray                # {H} in world (m)
+    geometry: hole_mod.HoleGeometry
+    geoms: list[int] = field(default_factory=list)       # every box of the hole (rings, corners, floor)
+    mouth: np.ndarray = field(default_factory=lambda: np.zeros(0, int))   # top ring, chamfer, corners
+    mouth_on: bool = True
+
+
+def frame_from_matrix(t: np.ndarray) -> Frame:
+    """A 4×4 (mm) as a Frame with R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    r = t[:3, :3]
+    pitch = math.degrees(math.asin(max(-1.0, min(1.0, -r[2, 0]))))
+    if abs(r[2, 0]) < 1 - 1e-12:
+        roll = math.degrees(math.atan2(r[2, 1], r[2, 2]))
+        yaw = math.degrees(math.atan2(r[1, 0], r[0, 0]))
+    else:                        # gimbal lock: put it all in yaw
+        roll, yaw = 0.0, math.degrees(math.atan2(-r[0, 1], r[1, 1]))
+    return Frame(tuple(float(v) for v in t[:3, 3]), (roll, pitch, yaw))
+
+
+def _to_m(t_mm: np.ndarray) -> np.ndarray:
+    t = np.array(t_mm, float)
+    t[:3, 3] *= MM
+    return t
+
+
+def _to_mm(t_m: np.ndarray) -> np.ndarray:
+    t = np.array(t_m, float)
+    t[:3, 3] /= MM
+    return t
+
+
+def _quat(r: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(r, float).flatten())
+    return q
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _pose_kw(t_m: np.ndarray) -> dict:
+    return {"pos": list(t_m[:3, 3]), "quat": list(_quat(t_m[:3, :3]))}
+
+
+class SimCell:
+    """The simulated cell. Build it with SimCell.from_cell(cell, seed)."""
+
+    # ------------------------------------------------------------------ build
+    @classmethod
+    def from_cell(cls, cell, seed: int = 0, *, robot: Sir1Model | None = None,
+                  objects=None, holes=None, hole_facets: int = S.HOLE_FACETS,
+                  sensor_noise_counts: float = 0.0) -> "SimCell":
+        """Build the MuJoCo model of `cell` (a runtime.cellmodel.Cell).
+
+        `seed` fixes the presentation scatter, the vision error and the
+        sensor noise. The reduced scene for Monte-Carlo trials: `objects`
+        names the movable parts to include (default: all) and `holes` the
+        hole sides to cut (default: all; the others are left solid).
+        objects=["PEG3"], holes=["BLOCKS_SIDE4"] steps about 1.6× faster
+        than the whole cell."""
+        return cls(cell, seed, robot or default_model(), objects, holes, hole_facets, sensor_noise_counts)
+
+    def __init__(self, cell, seed, robot, objects, holes, hole_facets, sensor_noise_counts):
+        self.cell = cell
+        self.robot = robot
+        self.rng = np.random.default_rng(seed)
+        self._cut = None if holes is None else set(holes)
+        if self._cut is not None:
+            bad = [h for h in self._cut if h not in cell.sides or cell.sides[h].kind != "hole"]
+            if bad:
+                raise SimError(f"no hole side named {', '.join(sorted(bad))} in the cell")
+        spec = mujoco.MjSpec()
+        spec.modelname = f"tal_{cell.name}"
+        self._options(spec)
+        self._arm = arm_mod.build_arm(spec, robot, cell.tool.xyz_mm)
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1],
+                                pos=[0, 0, -FLOOR_BELOW_BASE_MM * MM], rgba=[0.5, 0.5, 0.5, 1],
+                                **self._static_kw(0.5))
+        self._objects: dict[str, SimObject] = {}
+        self._holes: list[SimHole] = []
+        self._sensor_parts: list[str] = []
+        hole_specs = self._build_fixed(spec, hole_facets)
+        self._build_conveyor(spec)
+        wanted = None if objects is None else set(objects)
+        movable = [o for o in cell.objects.values()
+                   if o.location.kind != "fixed" and (wanted is None or o.name in wanted)]
+        if wanted is not None:
+            unknown = wanted - {o.name for o in cell.objects.values() if o.location.kind != "fixed"}
+            if unknown:
+                raise SimError(f"no movable object named {', '.join(sorted(unknown))} in the cell")
+        for k, o in enumerate(movable):
+            self._build_part(spec, o, k)
+
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        # Resolve names to ids.
+        self._jnt_qpos = np.array([m.joint(j).qposadr[0] for j in self._arm.joints])
+        self._jnt_dof = np.array([m.joint(j).dofadr[0] for j in self._arm.joints])
+        self._wrist_body = m.body(self._arm.wrist_body).id
+        for so in self._objects.values():
+            if so.movable:
+                so.body = m.body(f"part_{so.name}").id
+                so.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == so.body]
+                so.weld = m.equality(f"grasp_{so.name}").id
+        for side, index, hg, T in hole_specs:
+            body = m.body(f"hole_{side}_{index}")
+            prefix = f"{side}_{index}_"
+            mine = [g for g in range(m.ngeom) if (m.geom(g).name or "").startswith(prefix)]
+            mouth = [g for g in mine if any(k in m.geom(g).name[len(prefix):] for k in ("top", "chamfer", "corner"))]
+            self._holes.append(SimHole(side, index, int(m.body_mocapid[body.id]), T, hg, mine,
+                                       np.array(mouth, int)))
+        self._hole_arrays = {
+            "R": np.array([h.T[:3, :3] for h in self._holes]).reshape(-1, 3, 3),
+            "o": np.array([h.T[:3, 3] for h in self._holes]).reshape(-1, 3),
+            "q": np.array([_quat(h.T[:3, :3]) for h in self._holes]).reshape(-1, 4),
+            "outer": np.array([h.geometry.outer for h in self._holes]),
+            "depth": np.array([h.geometry.depth for h in self._holes]),
+            "mouth_on": np.ones(len(self._holes), bool),
+        }
+        # a part farther than this from a hole's entrance cannot touch the hole
+        self._hole_arrays["cull"] = np.hypot(self._hole_arrays["outer"] * 1.5, self._hole_arrays["depth"]) + 0.01
+        on = np.zeros(m.ngeom, bool)
+        for name in self._sensor_parts:
+            on[[m.geom(g).id for g in self._sensor_geom_names[name]]] = True
+        for h in self._holes:
+            if h.side in self._sensor_hole_sides:
+                on[h.geoms] = True
+        self._on_sensor = on
+        self._sensor_mass = sum(self.cell.objects[n].mass_kg for n in self._sensor_parts)
+        self._sensor_com = self._sensor_com_world()
+        self._T_S = _to_m(cell.T_S_B.matrix())
+        self._probes = self._probe_table()
+        margin = 1e-3
+        self._limits = (np.array([mo.range_deg[0] for mo in robot.motors]) + margin,
+                        np.array([mo.range_deg[1] for mo in robot.motors]) - margin)
+        self._lo3, self._hi3 = robot.theta3_range_deg[0] + margin, robot.theta3_range_deg[1] - margin
+
+        f_dead = self._sensor_mass * m.opt.gravity           # the fixture's own weight
+        m_dead = _cross(self._sensor_com - self._T_S[:3, 3], f_dead)
+        self._dead_load = np.concatenate([self._T_S[:3, :3].T @ f_dead, self._T_S[:3, :3].T @ m_dead])
+        s = cell.sensor
+        self.sensor = FS6(s.force_range_n, s.torque_range_nm, s.force_resolution_n,
+                          s.torque_resolution_nm, s.rate_hz, sensor_noise_counts, self.rng)
+        self.reset()
+
+    def _options(self, spec: mujoco.MjSpec) -> None:
+        o = spec.option
+        o.timestep = S.TIMESTEP_S
+        o.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+        o.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        o.ccd_tolerance = S.CCD_TOLERANCE_M
+        o.ccd_iterations = S.CCD_ITERATIONS
+        spec.compiler.degree = False
+        spec.stat.meansize = 0.05
+        spec.visual.global_.offwidth = 640
+        spec.visual.global_.offheight = 480
+
+    def _contact_kw(self, mu: float) -> dict:
+        return dict(solref=list(S.SOLREF), solimp=list(S.SOLIMP), condim=3,
+                    friction=[mu, mu * S.TORSION_RATIO, mu * S.ROLLING_RATIO])
+
+    def _static_kw(self, mu: float) -> dict:
+        return dict(contype=S.GROUP_STATIC, conaffinity=0, **self._contact_kw(mu))
+
+    def _part_kw(self, mu: float) -> dict:
+        return dict(contype=S.GROUP_PART, conaffinity=S.GROUP_STATIC | S.GROUP_PART, **self._contact_kw(mu))
+
+    # -- fixed objects: the fixture, the block and its holes, the sensor ----
+    def _build_fixed(self, spec, facets):
+        cell = self.cell
+        hole_specs = []
+        self._sensor_geom_names: dict[str, list[str]] = {}
+        self._sensor_hole_sides: set[str] = set()
+        fixed = [o for o in cell.objects.values() if o.location.kind == "fixed"]
+        T_S = cell.T_S_B.matrix()
+        sensor_bottom_s = None
+        for o in fixed:
+            T_obj = cell.object_in_base(o.name)             # mm
+            bottom_s = (G.inverse(T_S) @ T_obj)[2, 3] - o.height_mm / 2
+            on_sensor = o.location.frame == "S" and bottom_s > -1e-6
+            if o.location.frame == "S" and bottom_s <= -1e-6:
+                top_s = bottom_s + o.height_mm
+                sensor_bottom_s = top_s if sensor_bottom_s is None else max(sensor_bottom_s, min(top_s, 0.0))
+            names = self._build_static_object(spec, o, T_obj, facets, hole_specs)
+            self._objects[o.name] = SimObject(o.name, o, -1, [], False, state="fixed")
+            if on_sensor:
+                self._sensor_parts.append(o.name)
+                self._sensor_geom_names[o.name] = names
+                self._sensor_hole_sides |= {s.name for s in o.sides.values() if s.kind == "hole"}
+        # The FS6-120A: a cylinder from whatever it stands on up to {S} (its top
+        # plate, where the part with the hole is fixed).
+        bottom = -50.0 if sensor_bottom_s is None or sensor_bottom_s >= 0 else sensor_bottom_s
+        T_sensor = _to_m(T_S @ G.translate(0, 0, bottom / 2))
+        spec.worldbody.add_geom(name="fs6_120a", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                size=[SENSOR_RADIUS_MM * MM, -bottom / 2 * MM], rgba=[0.6, 0.6, 0.65, 1],
+                                **_pose_kw(T_sensor), **self._static_kw(0.5))
+        spec.worldbody.add_site(name="sensor", **_pose_kw(_to_m(T_S)), size=[0.005] * 3)
+        return hole_specs
+
+    def _build_static_object(self, spec, o, T_obj_mm, facets, hole_specs) -> list[str]:
+        """Static geoms of a fixed object; holes in its top face are cut out."""
+        kw = self._static_kw(o.friction)
+        names = []
+        half = np.array(o.size_mm, float) / 2
+        rgba = [0.55, 0.6, 0.7, 1] if o.sides and any(s.kind == "hole" for s in o.sides.values()) else [0.45, 0.35, 0.25, 1]
+        holes = []                                        # (side, index, centre_xy_obj_mm, HoleGeometry)
+        for s in o.sides.values():
+            if s.kind != "hole" or (self._cut is not None and s.name not in self._cut):
+                continue
+            T_side = s.pose.matrix()
+            on_top = (o.shape == "box" and abs(T_side[2, 3] - half[2]) < 1e-6
+                      and np.allclose(T_side[:3, 2], [0, 0, 1], atol=1e-9))
+            if not on_top:
+                raise SimError(f"{s.name}: the simulation cuts holes only in the top face of a box")
+            R, c = s.diameter_mm / 2, s.chamfer_mm
+            offsets = s.pattern_mm or ((0.0, 0.0),)
+            for k, (px, py) in enumerate(offsets):
+                centre = T_side @ np.array([px, py, 0.0, 1.0])
+                hg = hole_mod.HoleGeometry(R * MM, s.depth_mm * MM, c * MM,
+                                           hole_mod.square_half_side(R * MM, c * MM))
+                holes.append((s.name, k, centre[:2], hg, T_side @ G.translate(px, py, 0)))
+        T_obj = _to_m(T_obj_mm)
+        if not holes:
+            if o.shape == "box":
+                g = spec.worldbody.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                            size=list(half * MM), rgba=rgba, **_pose_kw(T_obj), **kw)
+            else:
+                g = spec.worldbody.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                            size=[o.diameter_mm / 2 * MM, o.length_mm / 2 * MM],
+                                            rgba=rgba, **_pose_kw(T_obj), **kw)
+            return [g.name]
+        squares = [(cx, cy, hg.outer / MM) for _, _, (cx, cy), hg, _ in holes]
+        for i, (cx, cy, hx, hy) in enumerate(tile_rectangle(half[0], half[1], squares)):
+            T = T_obj @ _to_m(G.translate(cx, cy, 0))
+            g = spec.worldbody.add_geom(name=f"fixed_{o.name}_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                        size=[hx * MM, hy * MM, half[2] * MM], rgba=rgba,
+                                        **_pose_kw(T), **kw)
+            names.append(g.name)
+        for side, k, _, hg, T_side in holes:
+            T_H = T_obj @ _to_m(T_side)                   # {H} in world (m)
+            # The fixed material of the hole's square (corners, floor) ...
+            for g in hole_mod.add_hole_corners(spec.worldbody, T_H, hg, o.size_mm[2] * MM,
+                                               f"{side}_{k}", kw):
+                g.rgba = rgba
+                names.append(g.name)
+            # ... and the rings that turn to face the peg.
+            ring = spec.worldbody.add_body(name=f"hole_{side}_{k}", mocap=True, **_pose_kw(T_H))
+            for g in hole_mod.add_hole_rings(ring, hg, facets, f"{side}_{k}", kw):
+                g.rgba = [0.6, 0.65, 0.75, 1]
+            hole_specs.append((side, k, hg, T_H))
+        return names
+
+    def _build_conveyor(self, spec) -> None:
+        """The belt's top is the plane z = 0 of {C}; parts arrive along −x_C."""
+        c = CONVEYOR
+        L, W, H = c["length_mm"], c["width_mm"], c["thickness_mm"]
+        T = self.cell.T_C_B.matrix() @ G.translate(c["beyond_end_mm"] - L / 2, 0, -H / 2)
+        spec.worldbody.add_geom(name="conveyor", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                size=[L / 2 * MM, W / 2 * MM, H / 2 * MM], rgba=[0.15, 0.15, 0.15, 1],
+                                **_pose_kw(_to_m(T)), **self._static_kw(0.8))
+
+    # -- movable parts ----------------------------------------------------
+    def _build_part(self, spec, o, k: int) -> None:
+        body = spec.worldbody.add_body(name=f"part_{o.name}", pos=self._parking(k))
+        body.add_freejoint(name=f"free_{o.name}")
+        kw = self._part_kw(o.friction)
+        if o.shape == "cylinder":
+            body.add_geom(name=f"part_{o.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                          size=[o.diameter_mm / 2 * MM, o.length_mm / 2 * MM], mass=o.mass_kg,
+                          rgba=[0.8, 0.8, 0.2, 1], **kw)
+        else:
+            body.add_geom(name=f"part_{o.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                          size=[v / 2 * MM for v in o.size_mm], mass=o.mass_kg,
+                          rgba=[0.3, 0.7, 0.3, 1], **kw)
+        spec.add_equality(name=f"grasp_{o.name}", type=mujoco.mjtEq.mjEQ_WELD,
+                          objtype=mujoco.mjtObj.mjOBJ_BODY, name1=self._arm.wrist_body,
+                          name2=f"part_{o.name}", active=False,
+                          solref=list(S.EQ_SOLREF), solimp=list(S.EQ_SOLIMP))
+        self._objects[o.name] = SimObject(o.name, o, -1, [], True, state="parked", park_index=k)
+
+    @staticmethod
+    def _parking(k: int) -> list[float]:
+        x, y, z = PARKING_XYZ_M
+        return [x + 0.3 * k, y, z]
+
+    def _probe_table(self):
+        """Every part end that can probe a hole: (body, centre in the body, m)."""
+        rows = []
+        self._part_names = [so.name for so in self._objects.values() if so.movable]
+        self._part_bodies = np.array([self._objects[n].body for n in self._part_names], int)
+        self._part_placed = np.zeros(len(self._part_names), bool)
+        # bounding radius of each part about its frame's origin (m)
+        self._part_radius = np.array([np.linalg.norm(self._objects[n].obj.size_mm) / 2 * MM + 0.005
+                                      for n in self._part_names])
+        part_of = []
+        for k, name in enumerate(self._part_names):
+            so = self._objects[name]
+            for s in so.obj.sides.values():
+                if s.kind != "end":
+                    continue
+                T = s.pose.matrix()
+                for px, py in (s.pattern_mm or ((0.0, 0.0),)):
+                    rows.append((so.body, (T @ np.array([px, py, 0.0, 1.0]))[:3] * MM))
+                    part_of.append(k)
+        self._probe_part = np.array(part_of, int)
+        if not rows:
+            return np.zeros(0, int), np.zeros((0, 3))
+        return np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+
+    def _sensor_com_world(self) -> np.ndarray:
+        if not self._sensor_parts:
+            return np.zeros(3)
+        ws = [(self.cell.objects[n].mass_kg, self.cell.object_in_base(n)[:3, 3] * MM) for n in self._sensor_parts]
+        total = sum(w for w, _ in ws)
+        return sum(w * p for w, p in ws) / total
+
+    # ------------------------------------------------------------- state
+    def reset(self) -> None:
+        """Back to the start: arm at soft home, parts off-stage (LOCPIN-like
+        parts assembled in their holes), sensor unbiased."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        home = self.robot.home_joints_deg
+        d.qpos[self._jnt_qpos] = np.radians(home)
+        d.ctrl[:] = np.radians(self.robot.motor_angles(home))
+        for so in self._objects.values():
+            if so.movable:
+                self._park(so)
+                if so.obj.location.kind == "assembled":
+                    self._place(so, self._assembled_pose_m(so.obj))
+        self._targets_deg = home.copy()
+        self._t_goal = 0.0
+        self.step_count = 0
+        for h in self._holes:
+            d.mocap_pos[h.mocap] = h.T[:3, 3]
+            d.mocap_quat[h.mocap] = _quat(h.T[:3, :3])
+        mujoco.mj_forward(m, d)
+        self._turn_holes()
+        mujoco.mj_forward(m, d)
+        self.sensor.next_sample_s = 0.0
+        self.sensor.sample(self._sensor_load(), d.time)
+        self.sensor.reset_bias()
+
+    def _assembled_pose_m(self, obj) -> np.ndarray:
+        """A part assembled in a hole sits on the hole's floor. (The cell model
+        puts its end in the entrance plane; here it is pushed home.)"""
+        host = self.cell.sides[obj.location.assembled_in]
+        T = self.cell.object_in_base(obj.name) @ G.translate(0, 0, 0)
+        axis = self.cell.side_in_base(host.name)[:3, 2]
+        T = G.translate(*(-axis * (host.depth_mm - 0.01))) @ T
+        return _to_m(T)
+
+    def _park(self, so: SimObject) -> None:
+        m, d = self.model, self.data
+        adr = m.jnt_qposadr[m.body_jntadr[so.body]]
+        d.qpos[adr:adr + 3] = self._parking(so.park_index)
+        d.qpos[adr + 3:adr + 7] = [1, 0, 0, 0]
+        d.qvel[m.body_dofadr[so.body]:m.body_dofadr[so.body] + 6] = 0
+        m.body_gravcomp[so.body] = 1.0
+        for g in so.geoms:
+            m.geom_contype[g] = 0
+            m.geom_conaffinity[g] = 0
+        d.eq_active[so.weld] = 0
+        so.state = "parked"
+        self._placed_changed()
+
+    def _place(self, so: SimObject, T_m: np.ndarray) -> None:
+        m, d = self.model, self.data
+        adr = m.jnt_qposadr[m.body_jntadr[so.body]]
+        d.qpos[adr:adr + 3] = T_m[:3, 3]
+        d.qpos[adr + 3:adr + 7] = _quat(T_m[:3, :3])
+        d.qvel[m.body_dofadr[so.body]:m.body_dofadr[so.body] + 6] = 0
+        m.body_gravcomp[so.body] = 0.0
+        for g in so.geoms:
+            m.geom_contype[g] = S.GROUP_PART
+            m.geom_conaffinity[g] = S.GROUP_STATIC | S.GROUP_PART
+        so.state = "placed"
+        self._placed_changed()
+
+    # ------------------------------------------------------------ stepping
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def step(self, n: int = 1) -> None:
+        """Advance n physics steps; the sensor reads and the holes turn on schedule."""
+        m, d = self.model, self.data
+        left = int(n)
+        while left > 0:
+            to_event = math.ceil((self.sensor.next_sample_s - d.time) / m.opt.timestep - 1e-6)
+            k = max(1, min(left, to_event))
+            mujoco.mj_step(m, d, k)
+            self.step_count += k
+            left -= k
+            if self.sensor.due(d.time):
+                self._events()
+
+    def advance(self, seconds: float) -> None:
+        """Advance by `seconds` of simulated time (whole steps, no drift)."""
+        if seconds < 0:
+            raise ValueError("cannot advance by a negative time")
+        self._t_goal = max(self._t_goal, self.time) + seconds
+        n = int(round((self._t_goal - self.time) / self.timestep))
+        if n > 0:
+            self.step(n)
+
+    def _events(self) -> None:
+        """At each sensor period: turn the hole rings to their probes, read the sensor."""
+        self._turn_holes()
+        if self.sensor.due(self.data.time):
+            # mj_step leaves contacts and forces of the state it started from,
+            # which is what the gauges felt during that step.
+            self.sensor.sample(self._sensor_load(), self.data.time)
+
+    def _turn_holes(self) -> None:
+        """Turn each hole's rings to face the part end probing it (hole.py), and
+        switch its mouth (top ring, chamfer, corners) off while that end is
+        down the bore with no other part about: the mouth cannot be touched
+        then, and it is two thirds of the hole's facets."""
+        if not self._holes:
+            return
+        d = self.data
+        bodies, local = self._probes
+        hp = self._hole_arrays
+        placed = self._part_placed
+        pts = np.empty((0, 3))
+        if len(bodies):
+            keep = placed[self._probe_part]
+            bodies, local = bodies[keep], local[keep]
+            if len(bodies):
+                R = d.xmat[bodies].reshape(-1, 3, 3)
+                pts = d.xpos[bodies] + (R @ local[:, :, None])[:, :, 0]
+        centres = d.xpos[self._part_bodies[placed]]
+        radius = self._part_radius[placed]
+        # Cheap cull: which holes have a placed part anywhere near them?
+        near = np.zeros(len(self._holes), bool)
+        if len(centres):
+            gap = np.linalg.norm(centres[None, :, :] - hp["o"][:, None, :], axis=2)
+            near = (gap < hp["cull"][:, None] + radius[None, :]).any(axis=1)
+        for k in np.flatnonzero(near | ~hp["mouth_on"]):
+            h = self._holes[k]
+            mouth_on = True
+            if len(pts):
+                rel = (pts - hp["o"][k]) @ hp["R"][k]                      # probes in {H}
+                lateral = np.hypot(rel[:, 0], rel[:, 1])
+                usable = (lateral < h.geometry.outer + 0.02) & (rel[:, 2] < 0.05) \
+                    & (rel[:, 2] > -h.geometry.depth - 0.05)
+                if usable.any():
+                    idx = np.flatnonzero(usable)
+                    # the end at or nearest the entrance (not the far end of the same part)
+                    i = idx[np.argmin(lateral[idx] + np.maximum(rel[idx, 2], 0.0))]
+                    if lateral[i] > 1e-9:
+                        d.mocap_quat[h.mocap] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
+                    if rel[i, 2] < -h.geometry.chamfer - 0.5 * MM:
+                        # the end is down the bore; is any other part about the mouth?
+                        crel = (centres - hp["o"][k]) @ hp["R"][k]
+                        about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
+                            & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) \
+                            & (self._part_bodies[placed] != bodies[i])
+                        mouth_on = bool(about.any())
+            if mouth_on != h.mouth_on:
+                self.model.geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
+                h.mouth_on = mouth_on
+                hp["mouth_on"][k] = mouth_on
+
+    def _placed_changed(self) -> None:
+        """Keep the table of parts that take part in contacts (not parked) current."""
+        self._part_placed = np.array([self._objects[n].state != "parked" for n in self._part_names], bool)
+
+    # ------------------------------------------------------------ the arm
+    def arm_joints_deg(self) -> np.ndarray:
+        """θ1..θ5 as the encoders read them (the backlash is beyond them)."""
+        return np.degrees(self.data.qpos[self._jnt_qpos])
+
+    def joint_targets_deg(self) -> np.ndarray:
+        return self._targets_deg.copy()
+
+    def clip_joints_deg(self, q) -> np.ndarray:
+        """The nearest joint vector inside every motor range and θ3's range
+        (a hair inside, so the servos never press on a stop)."""
+        rm = self.robot
+        q = np.array(q, float)
+        margin = 1e-3
+        lo, hi = self._limits
+        nu = rm.coupling @ q
+        if np.all(nu >= lo) and np.all(nu <= hi) and self._lo3 <= q[2] <= self._hi3:
+            return q
+        for _ in range(3):
+            nu = rm.coupling @ q
+            lo = np.array([mo.range_deg[0] for mo in rm.motors]) + margin
+            hi = np.array([mo.range_deg[1] for mo in rm.motors]) - margin
+            q = np.linalg.solve(rm.coupling, np.clip(nu, lo, hi))
+            lo3, hi3 = rm.theta3_range_deg
+            q[2] = min(max(q[2], lo3 + margin), hi3 - margin)
+        return q
+
+    def command_joints_deg(self, q) -> np.ndarray:
+        """Set the servo targets (θ1..θ5, degrees), clipped to the limits;
+        returns what was commanded. The arm moves as the sim advances."""
+        q = self.clip_joints_deg(q)
+        self._targets_deg = q
+        self.data.ctrl[:] = np.radians(self.robot.motor_angles(q))
+        return q.copy()
+
+    def move_joints_deg(self, q, duration_s: float = 1.0, settle_s: float = 0.2) -> None:
+        """Ramp the targets to q over `duration_s` (cosine profile), then settle."""
+        start = self._targets_deg.copy()
+        goal = self.clip_joints_deg(q)
+        n = max(1, int(round(duration_s / (4 * self.timestep))))
+        for i in range(1, n + 1):
+            s = 0.5 - 0.5 * math.cos(math.pi * i / n)
+            self.command_joints_deg(start + s * (goal - start))
+            self.step(4)
+        self.advance(settle_s)
+
+    def hand_pose(self) -> np.ndarray:
+        """The wrist frame {W} in {B} (4×4, mm) where it really is (with backlash)."""
+        d = self.data
+        t = np.eye(4)
+        t[:3, :3] = d.xmat[self._wrist_body].reshape(3, 3)
+        t[:3, 3] = d.xpos[self._wrist_body] / MM
+        return t
+
+    def hand_pose_fk(self) -> np.ndarray:
+        """The wrist frame as the robot believes it: FK of the encoder angles."""
+        return np.array(self.robot.fk(self.arm_joints_deg()).matrix)
+
+    # ------------------------------------------------------------ parts
+    def _object(self, name: str) -> SimObject:
+        so = self._objects.get(name)
+        if so is None:
+            raise SimError(f"no object {name} in the simulated cell")
+        return so
+
+    def object_pose(self, name: str) -> np.ndarray:
+        """Where a part really is: its object frame in {B} (4×4, mm)."""
+        so = self._object(name)
+        if not so.movable:
+            return self.cell.object_in_base(name)
+        d = self.data
+        t = np.eye(4)
+        t[:3, :3] = d.xmat[so.body].reshape(3, 3)
+        t[:3, 3] = d.xpos[so.body] / MM
+        return t
+
+    def side_pose(self, side: str) -> np.ndarray:
+        """Where a side really is, in {B} (4×4, mm)."""
+        s = self.cell.sides[side]
+        return self.object_pose(s.obj) @ s.pose.matrix()
+
+    def present(self, obj_name: str) -> Frame:
+        """Put the part on the conveyor (nominal pose plus scatter) and return
+        the object frame in {B} as the vision system reports it (within the
+        cell model's noise of the truth)."""
+        so = self._object(obj_name)
+        loc = so.obj.location
+        if not so.movable or loc.kind != "presented":
+            raise SimError(f"{obj_name} is not presented on the conveyor")
+        if so.state == "held":
+            raise SimError(f"{obj_name} is in the gripper")
+        T_nom = self.cell.frame_matrix("C") @ loc.pose.matrix()
+        actual = T_nom @ self._planar_noise(SCATTER_MM, SCATTER_DEG)
+        self._place(so, _to_m(actual))
+        mujoco.mj_forward(self.model, self.data)
+        seen = actual @ self._planar_noise(loc.noise_mm, loc.noise_deg)
+        return frame_from_matrix(seen)
+
+    def _planar_noise(self, radius_mm: float, angle_deg: float) -> np.ndarray:
+        """A shift uniform over a disc and a turn uniform in ±angle, in the plane."""
+        r = radius_mm * math.sqrt(self.rng.uniform())
+        a = self.rng.uniform(0, 2 * math.pi)
+        return G.transform((r * math.cos(a), r * math.sin(a), 0.0), G.rot_z(self.rng.uniform(-angle_deg, angle_deg)))
+
+    def grasp(self, obj_name: str) -> bool:
+        """Close the gripper on the part. False (OBJFAIL) when the gripper is
+        not around it; the part is then left where it is."""
+        so = self._object(obj_name)
+        if not so.movable or so.state == "parked":
+            return False
+        if any(o.state == "held" for o in self._objects.values()):
+            raise SimError("the gripper already holds a part")
+        T_G = self.hand_pose() @ self.cell.tool.matrix()
+        T_obj = self.object_pose(obj_name)
+        err = G.inverse(so.obj.grasp.matrix()) @ G.inverse(T_obj) @ T_G   # {G} in the expected {G}
+        lateral = math.hypot(err[0, 3], err[1, 3])
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, err[2, 2]))))
+        turn = math.degrees(math.atan2(err[1, 0], err[0, 0]))
+        if lateral > GRASP_CAPTURE_MM or abs(err[2, 3]) > GRASP_AXIAL_MM or tilt > GRASP_TILT_DEG:
+            return False
+        if so.obj.shape == "box" and abs((turn + 90.0) % 180.0 - 90.0) > GRASP_TURN_DEG:
+            return False
+        # Hold the part where it is: the grasp error goes with it into mating.
+        m, d = self.model, self.data
+        rel = G.inverse(self.hand_pose()) @ T_obj        # part in {W}, mm
+        eq = so.weld
+        m.eq_data[eq, 0:3] = 0.0                          # anchor: the part's origin
+        m.eq_data[eq, 3:6] = rel[:3, 3] * MM
+        m.eq_data[eq, 6:10] = _quat(rel[:3, :3])
+        m.eq_data[eq, 10] = 1.0
+        d.eq_active[eq] = 1
+        m.body_gravcomp[so.body] = 1.0                    # the servos hold its weight
+        so.state = "held"
+        mujoco.mj_forward(m, d)
+        return True
+
+    def release(self) -> None:
+        """Open the gripper: the held part, if any, is free again."""
+        for so in self._objects.values():
+            if so.state == "held":
+                self.data.eq_active[so.weld] = 0
+                self.model.body_gravcomp[so.body] = 0.0
+                so.state = "placed"
+
+    def held(self) -> str | None:
+        return next((o.name for o in self._objects.values() if o.state == "held"), None)
+
+    # ------------------------------------------------------------ sensing
+    def _sensor_load(self) -> np.ndarray:
+        """The true wrench the sensor-mounted parts put on the FS6-120A, in {S}
+        about its origin: their weight plus every contact force on them."""
+        m, d = self.model, self.data
+        n = d.ncon
+        if not n:
+            return self._dead_load.copy()
+        f_tot = self._sensor_mass * m.opt.gravity
+        m_tot = _cross(self._sensor_com - self._T_S[:3, 3], f_tot)
+        if self._on_sensor.any():
+            con = d.contact
+            on = self._on_sensor
+            g1, g2 = con.geom1[:n], con.geom2[:n]
+            pick = np.flatnonzero(on[g1] != on[g2])
+            if len(pick):
+                # Elliptic cones: efc_force holds the normal and friction forces
+                # in the contact frame (what mj_contactForce would copy out).
+                forces = np.zeros((len(pick), 3))
+                adr = con.efc_address[pick]
+                dim = con.dim[pick]
+                for j in range(3):
+                    has = dim > j
+                    forces[has, j] = d.efc_force[adr[has] + j]
+                frames = con.frame[pick].reshape(-1, 3, 3)
+                f = np.einsum("kji,kj->ki", frames, forces)          # on geom2, from geom1
+                f[on[g1[pick]]] *= -1.0                               # make it: on the block
+                r = con.pos[pick] - self._T_S[:3, 3]
+                f_tot = f_tot + f.sum(axis=0)
+                m_tot = m_tot + _cross(r.T, f.T).sum(axis=1)
+        R = self._T_S[:3, :3].T
+        return np.concatenate([R @ f_tot, R @ m_tot])
+
+    def sensor_wrench(self, hole_side: str | None = None) -> np.ndarray:
+        """The FS6-120A's latest reading (N, N·m): saturated at its range,
+        after RB, moments about its CF point, resolved to 0.1 N / 0.002 N·m,
+        held between readings at the data rate. In {S} axes, or, with a hole
+        side, turned into that hole's frame {H} (the host's rotation, §5.3.1).
+        It is the wrench the parts exert on the block: pressing down reads Fz < 0.
+        `sensor.over_range` tells whether the reading saturated."""
+        w = self.sensor.reading()
+        if hole_side is None:
+            return w
+        R = self.cell.T_H_S(hole_side)[:3, :3].T
+        return np.concatenate([R @ w[:3], R @ w[3:]]) + 0.0
+
+    def reset_bias(self) -> None:
+        """RB: zero the sensor on its present reading."""
+        self.sensor.reset_bias()
+
+    def true_load(self) -> np.ndarray:
+        """The exact load on the sensor now (no bias, no resolution), in {S}."""
+        return self._sensor_load()
+
+    def contact_force_n(self) -> float:
+        """Size of the true total contact force on the sensor-mounted parts now (N)."""
+        load = self._sensor_load()
+        w = self._sensor_mass * self.model.opt.gravity
+        return float(np.linalg.norm(self._T_S[:3, :3] @ load[:3] - w))
+
+    def penetration_um(self) -> float:
+        """The deepest contact penetration now (µm), over every contact."""
+        d = self.data
+        if d.ncon == 0:
+            return 0.0
+        return max(0.0, -float(np.min(d.contact.dist[:d.ncon]))) / MM * 1000.0
+
+    def peg_depth_mm(self, peg: str, hole_side: str) -> float:
+        """True depth of a part end below a hole's entrance, along the hole's
+        axis (mm, positive into the hole). `peg` is an end side or a part name
+        (its first end)."""
+        side = self._end_side(peg)
+        p = self.side_pose(side)[:, 3]
+        T_H = self.cell.side_in_base(hole_side)
+        return float(-(G.inverse(T_H) @ p)[2])
+
+    def _end_side(self, peg: str) -> str:
+        if peg in self.cell.sides:
+            return peg
+        o = self.cell.objects.get(peg)
+        if o is None:
+            raise SimError(f"no part or side named {peg}")
+        for s in o.sides.values():
+            if s.kind == "end":
+                return s.name
+        raise SimError(f"{peg} has no end side")
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo's warning counters that are not zero (should be empty)."""
+        out = {}
+        for i, w in enumerate(self.data.warning):
+            if w.number:
+                out[mujoco.mjtWarning(i).name] = int(w.number)
+        return out

@@ -1,0 +1,85 @@
+"""The Astek FS6-120A as the simulation reads it (thesis §3.2.3, §5.3.1, App. B).
+
+What the device does, in order, to the load on its tool plate:
+  1. the strain gauges saturate at the range (200 N, 4 N·m per axis); a load
+     beyond it is flagged over-range (the CL/DL limits of Appendix B);
+  2. RB (reset bias) stores the present reading and subtracts it from then on,
+     so the fixture's own weight reads zero (§5.3.1);
+  3. CF X Y Z (change frame) moves the point the moments are taken about;
+  4. the output is resolved to 0.1 N and 0.002 N·m;
+  5. a new reading comes out at the data rate (1.8..240 Hz); between two
+     readings the last one holds.
+The rotation from {S} to another frame (R_S^B of §5.3.1) is the host's job,
+not the device's; see SimCell.sensor_wrench and SimMatingIO.wrench.
+
+Pure numpy: the cell feeds `sample()` with the true load.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class FS6:
+    """One FS6-120A. Loads are (Fx, Fy, Fz, Mx, My, Mz) in N and N·m, in the
+    sensor frame {S}, moments about its origin: the wrench the mounted part
+    exerts on the sensor."""
+
+    def __init__(self, force_range_n=200.0, torque_range_nm=4.0, force_resolution_n=0.1,
+                 torque_resolution_nm=0.002, rate_hz=240.0, noise_counts=0.0, rng=None):
+        if not 1.8 <= rate_hz <= 240.0:
+            raise ValueError(f"the FS6-120A's data rate is 1.8..240 Hz, not {rate_hz:g}")
+        self.range = np.array([force_range_n] * 3 + [torque_range_nm] * 3, float)
+        self.resolution = np.array([force_resolution_n] * 3 + [torque_resolution_nm] * 3, float)
+        self.rate_hz = float(rate_hz)
+        self.period_s = 1.0 / self.rate_hz
+        self.noise_counts = float(noise_counts)      # gauge noise, in resolution counts (σ)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._raw = np.zeros(6)          # the latest sample, saturated, about the origin
+        self._over = False
+        self._bias = np.zeros(6)
+        self._point_m = np.zeros(3)      # CF point in {S}, metres
+        self.sample_time_s = -np.inf
+        self.next_sample_s = 0.0
+
+    # -- the cell's side -------------------------------------------------
+    def due(self, time_s: float) -> bool:
+        return time_s >= self.next_sample_s - 1e-12
+
+    def sample(self, load: np.ndarray, time_s: float) -> None:
+        """Take a reading of the true load now (called at the data rate)."""
+        load = np.asarray(load, float)
+        if self.noise_counts:
+            load = load + self._rng.normal(0.0, self.noise_counts, 6) * self.resolution
+        self._over = bool(np.any(np.abs(load) > self.range))
+        self._raw = np.clip(load, -self.range, self.range)
+        self.sample_time_s = time_s
+        # The next reading is one period after this one was due, so the rate holds on average.
+        while self.next_sample_s <= time_s + 1e-12:
+            self.next_sample_s += self.period_s
+
+    # -- the commands of Appendix B ----------------------------------------
+    def reset_bias(self) -> None:
+        """RB: the present reading becomes zero."""
+        self._bias = self._raw.copy()
+
+    def change_frame(self, xyz_mm) -> None:
+        """CF: report moments about this point of {S} (mm). The device takes
+        0..500 mm per axis; the simulation takes any point."""
+        self._point_m = np.asarray(xyz_mm, float) / 1000.0
+
+    def reset_frame(self) -> None:
+        """RF: moments about the sensor's origin again."""
+        self._point_m = np.zeros(3)
+
+    # -- the output --------------------------------------------------------
+    @property
+    def over_range(self) -> bool:
+        """The latest reading saturated on at least one axis."""
+        return self._over
+
+    def reading(self) -> np.ndarray:
+        """The latest output: biased, about the CF point, resolved, in {S}."""
+        w = self._raw - self._bias
+        f, m = w[:3], w[3:] - np.cross(self._point_m, w[:3])   # moment about the CF point
+        out = np.concatenate([f, m])
+        return np.round(out / self.resolution) * self.resolution + 0.0   # + 0.0: no -0.0

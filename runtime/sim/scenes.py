@@ -1,0 +1,71 @@
+"""Ready-made starting states, for tests, benchmarks and Monte-Carlo trials.
+
+`peg_over_hole` skips the fetch (present, approach, grasp, transfer): it puts
+the arm straight at the IK pose with the peg tip a little above the hole,
+puts the part in the gripper (optionally with a grasp error) and lets it
+settle. A mating trial then starts in a few hundred steps.
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from runtime import geometry as G
+from runtime.sim.cell import MM, SimCell, SimError, _to_m
+from runtime.sim.mating_io import SimMatingIO
+
+
+def peg_over_hole(sim: SimCell, peg: str, hole_side: str, *, height_mm: float = 1.0,
+                  offset_mm=(0.0, 0.0), tilt_deg=(0.0, 0.0), grasp_error_mm=(0.0, 0.0, 0.0),
+                  settle_s: float = 0.05, **io_kw) -> SimMatingIO:
+    """Hold `peg` (end side or part name) with its tip `height_mm` above
+    `hole_side`, `offset_mm` (x, y in {H}) off the axis and tilted by
+    `tilt_deg` (about {H} x, y); return the SimMatingIO for the trial.
+
+    `grasp_error_mm` shifts the part in the gripper (in {W}): the robot does
+    not know about it, as after a grasp at a slightly wrong vision pose."""
+    side = sim._end_side(peg)
+    obj = sim.cell.sides[side].obj
+    so = sim._object(obj)
+    if not so.movable:
+        raise SimError(f"{obj} is fixed in the cell")
+    sim.release()
+    io = SimMatingIO(sim, side, hole_side, **io_kw)
+    tip = G.translate(offset_mm[0], offset_mm[1], height_mm) @ G.transform(
+        rotation=G.rot_x(tilt_deg[0]) @ G.rot_y(tilt_deg[1])) @ G.FLIP
+    q = sim.clip_joints_deg(io.joints_for(tip))
+    m, d = sim.model, sim.data
+    d.qpos[sim._jnt_qpos] = np.radians(q)
+    d.qvel[:] = 0.0
+    for j in sim._arm.backlash:
+        d.qpos[m.joint(j).qposadr[0]] = 0.0
+    sim.command_joints_deg(q)
+    T_W = np.asarray(sim.robot.fk(q).matrix)
+    T_obj = T_W @ G.translate(*grasp_error_mm) @ io.T_P_W @ G.inverse(sim.cell.sides[side].pose.matrix())
+    sim._place(so, _to_m(T_obj))
+    mujoco.mj_forward(m, d)
+    if not sim.grasp(obj):
+        raise SimError(f"could not grasp {obj} over {hole_side}")
+    sim.advance(settle_s)
+    io.retarget()
+    sim.reset_bias()
+    return io
+
+
+def insert_straight(io: SimMatingIO, depth_mm: float = 20.0, speed_mm_s: float = 10.0,
+                    record: bool = False):
+    """Push straight down along −z of {H} at `speed_mm_s` until the robot's
+    depth reaches `depth_mm` (no force control): the aligned-peg trial.
+    Returns the per-cycle records (time, depth, true depth, Fz, |F| true,
+    penetration) if `record`."""
+    sim = io.sim
+    dz = speed_mm_s * io.cycle_s
+    rows = []
+    while io.depth_mm() < depth_mm:
+        io.move(0.0, 0.0, -dz)
+        if record:
+            rows.append((sim.time, io.depth_mm(), sim.peg_depth_mm(io.peg_side, io.hole_side),
+                         io.wrench()[2], sim.contact_force_n(), sim.penetration_um()))
+        if sim.time > 10.0 * depth_mm / speed_mm_s + 5.0:
+            break
+    return rows
