@@ -65,6 +65,7 @@ class Location:
     noise_mm: float = 0.0          # presented: lateral uncertainty of the vision system
     noise_deg: float = 0.0
     assembled_in: str = ""         # assembled: the side it starts in (e.g. a locating pin)
+    depth_mm: float | None = None  # assembled: how deep it sits (None: on the hole's floor)
 
 
 @dataclass(frozen=True)
@@ -137,9 +138,23 @@ class Cell:
         o = self.objects[obj]
         loc = o.location
         if loc.kind == "assembled":
+            # seated `depth` below the entrance (default: pushed home to the hole's floor)
             host = self.sides[loc.assembled_in]
-            return self.side_in_base(host.name) @ geometry.FLIP @ geometry.inverse(o.sides[_first_end(o)].pose.matrix())
+            seat = geometry.translate(0, 0, -(loc.depth_mm if loc.depth_mm is not None else host.depth_mm))
+            return self.side_in_base(host.name) @ seat @ geometry.FLIP @ geometry.inverse(o.sides[_first_end(o)].pose.matrix())
         return self.frame_matrix(loc.frame) @ loc.pose.matrix()
+
+    def on_sensor(self, obj: str) -> bool:
+        """Whether the FS6-120A carries this object: fixed in {S} and standing on or above it (§3.2.2 ii).
+
+        Only the load of such parts (and of what is assembled into them) is measured.
+        """
+        o = self.objects[obj]
+        if o.location.kind != "fixed" or o.location.frame != "S":
+            return False
+        t = o.location.pose.matrix()
+        half = np.abs(t[:3, :3]) @ (np.array(o.size_mm) / 2.0)
+        return float(t[2, 3] - half[2]) > -1e-6
 
     def side_in_base(self, side: str) -> np.ndarray:
         s = self.sides[side]
@@ -399,6 +414,10 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
                 r.fail(key, f"{loc.assembled_in} belongs to {host.obj}, which is not fixed in the cell")
             if not any(s.kind == "end" for s in obj.sides.values()):
                 r.fail(f"objects.{oname}.sides", "a part that starts assembled needs an 'end' side")
+            if host.kind != "hole":
+                r.fail(key, f"{loc.assembled_in} is {host.kind!r}: a part starts assembled in a hole")
+            if loc.depth_mm is not None and loc.depth_mm > host.depth_mm:
+                r.fail(f"objects.{oname}.location.depth", f"{loc.depth_mm:g} mm is deeper than {host.name} ({host.depth_mm:g} mm)")
     return Cell(name, path, robot_kind, tool, sensor, T_S_B, T_C_B, defaults, objects, sides)
 
 
@@ -454,8 +473,9 @@ def _parse_location(r: _Reader, t: dict, path: str) -> Location:
         return Location("presented", "C", Frame(r.vector(t, "xyz", path, 3, "length", (0, 0, 0)), r.vector(t, "rpy", path, 3, "angle", (0, 0, 0))),
                         noise_mm=r.number(t, "noise", path, "length", 0.0, minimum=0.0),
                         noise_deg=r.number(t, "noise_angle", path, "angle", 0.0, minimum=0.0))
-    r.known(t, path, {"assembled_in"})
-    return Location("assembled", assembled_in=r.string(t, "assembled_in", path))
+    r.known(t, path, {"assembled_in", "depth"})
+    depth = r.number(t, "depth", path, "length", minimum=0.0) if "depth" in t else None
+    return Location("assembled", assembled_in=r.string(t, "assembled_in", path), depth_mm=depth)
 
 
 def _parse_side(r: _Reader, obj: str, name: str, t: dict, path: str) -> Side:

@@ -39,6 +39,7 @@ class _State:
     occupied: dict[str, tuple[str, int]] = field(default_factory=dict)  # side -> (object, line)
     placed_by: dict[str, str] = field(default_factory=dict)     # object -> verb that placed it
     removed: dict[str, int] = field(default_factory=dict)
+    sensed: set[str] = field(default_factory=set)   # parts whose contact forces the sensor feels
 
 
 def initial_state(cell: Cell) -> _State:
@@ -49,6 +50,11 @@ def initial_state(cell: Cell) -> _State:
         if o.location.kind == "assembled":
             st.occupied[o.location.assembled_in] = (name, 0)
             st.placed_by[name] = "cell model"
+        if cell.on_sensor(name):
+            st.sensed.add(name)
+    for name, o in cell.objects.items():
+        if o.location.kind == "assembled" and cell.sides[o.location.assembled_in].obj in st.sensed:
+            st.sensed.add(name)
     return st
 
 
@@ -118,7 +124,7 @@ class Checker:
             self._kinds(ins, spec, verb, side, asm, relation)
             self._geometry(ins, verb, obj, side, asm, params)
         if spec and obj:
-            self._state(ins, spec, verb, obj.name, asm)
+            self._state(ins, spec, verb, obj.name, asm, modifier)
 
         if len(self.diags) > before or not (spec and obj and side and asm):
             return None
@@ -272,7 +278,7 @@ class Checker:
                     self.error(f"DEPTH of {depth:g} mm would push the gripper into {asm.obj}: only {stand:g} mm of "
                                f"{obj.name} stands out below the fingers", _cspan(ins, "DEPTH"))
 
-    def _state(self, ins, spec, verb: str, obj: str, asm: Side | None):
+    def _state(self, ins, spec, verb: str, obj: str, asm: Side | None, modifier: str):
         st, line = self.state, ins.line
         if spec.takes == "presented":
             loc = self.cell.objects[obj].location.kind
@@ -308,6 +314,13 @@ class Checker:
                 msg = f"{asm.name} belongs to {host}, which is not part of the assembly"
             self.error(msg, ins.asm_side.span, f"assemble {host} first")
             return
+        if modifier == "GUARDED" and host not in st.sensed:
+            # reported, but the task still changes the assembly, so later lines are judged on it
+            where = ins.modifier.span if ins.modifier is not None else ins.asm_side.span
+            written = "" if ins.modifier is not None else " (GUARDED is the default)"
+            self.error(f"{asm.name} is on {host}, which the force sensor does not carry: a GUARDED contact there "
+                       f"cannot be felt{written}", where,
+                       "write FREE_MOVE where the verb allows it, or mount the part on the sensor (fixed_in = \"S\")")
         taken = st.occupied.get(asm.name)
         if spec.takes == "presented":
             if taken:
@@ -318,6 +331,8 @@ class Checker:
             st.used[obj] = line
             st.in_assembly[obj] = line
             st.placed_by[obj] = verb
+            if host in st.sensed:
+                st.sensed.add(obj)
             if asm.kind != "end":   # a retainer over a peg end leaves the end usable
                 st.occupied[asm.name] = (obj, line)
         else:
@@ -327,6 +342,7 @@ class Checker:
                 return
             del st.occupied[asm.name]
             del st.in_assembly[obj]
+            st.sensed.discard(obj)
             st.removed[obj] = line
             st.used.pop(obj, None)      # it is back on the conveyor and may be presented again
 

@@ -155,7 +155,8 @@ def pose5(t: np.ndarray, task: Task) -> tuple[float, float, float, float, float]
 def fetch(c: _Ctx):
     """Object presentation, tracking and grasping (Fig 2.4 steps 1–2)."""
     obj = c.task.obj
-    nominal = c.world.poses[obj]
+    # the conveyor presents a part at its nominal pose, also one that came back to it
+    nominal = c.cell.object_in_base(obj)
     up = c.approach_mm()
     c.emit(P.Request, obj=obj)
     c.move_to_object(nominal, up, "approach", grant=obj)
@@ -182,9 +183,16 @@ def position(c: _Ctx) -> float:
 
 
 def contact(c: _Ctx, up: float, stop_force: float):
-    """Bring {P} onto {H}: guarded unless FREE_MOVE."""
+    """Bring {P} onto {H}: guarded unless FREE_MOVE.
+
+    Free motion brings {P} to within the location uncertainty of {H} (one
+    contact margin above it); only the last stretch, two margins long, is
+    guarded at the slow mating speed.
+    """
     if c.guarded:
-        c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=up + _contact_margin(c), speed_mm_s=c.mate_speed,
+        margin = _contact_margin(c)
+        c.move_to_target(margin, "position")
+        c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=2 * margin, speed_mm_s=c.mate_speed,
                stop_force_n=stop_force, contact=True, why="contact")
     else:
         c.move_to_target(0.0, "position")

@@ -24,7 +24,7 @@ def run(argv, capsys):
 
 def test_check_clean(capsys):
     code, out, err = run(["check", DEMO], capsys)
-    assert code == 0 and "ok, 5 instructions" in out and err == ""
+    assert code == 0 and "ok, 6 instructions" in out and err == ""
 
 
 def test_check_errors_exit_1(tmp_path, capsys):
@@ -59,7 +59,7 @@ def test_bad_cell_model_is_a_program_error(tmp_path, capsys):
 
 def test_compile_text_json_and_output_file(tmp_path, capsys):
     code, out, _ = run(["compile", DEMO], capsys)
-    assert code == 0 and out.startswith("# TAL plan") and "L6 INSERT obj=PEG3" in out
+    assert code == 0 and out.startswith("# TAL plan") and "L7 INSERT obj=PEG3" in out
     code, out2, _ = run(["compile", DEMO], capsys)
     assert out2 == out                                   # deterministic
     code, js, _ = run(["compile", DEMO, "--format", "json"], capsys)

@@ -1,0 +1,72 @@
+"""What the executor needs from a cell: an arm, a force sensor and an object
+presenter behind one small interface, implemented by the MuJoCo simulation
+(runtime/sim/backend.py) and by the serial SIR-1 + FS6-120A (runtime/devices).
+
+Units: mm, degrees, N, N·m, seconds. A wrist pose is (x, y, z, roll, pitch) of
+{W} in {B}; a part pose is a 4×4 matrix in mm in {B}.
+"""
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class CellError(RuntimeError):
+    """The cell cannot do what was asked (a device fault, an unreachable target)."""
+
+
+class SafetyStop(CellError):
+    """Motion was stopped by a safety check in this control cycle."""
+
+    def __init__(self, kind: str, detail: str):
+        super().__init__(f"{kind}: {detail}")
+        self.kind = kind        # force_limit | torque_limit | joint_limit | stale_sensor | device
+        self.detail = detail
+
+
+class Cell(Protocol):
+    name: str                  # "sim" | "serial"
+    cycle_s: float             # the control period (the sensor's data rate)
+    force_range_n: float
+    torque_range_nm: float
+
+    def time_s(self) -> float: ...
+
+    def unsupported(self, prim) -> str | None:
+        """Why this primitive cannot be executed on this cell yet, or None."""
+
+    def request(self, obj: str) -> np.ndarray:
+        """REQ(OBJNAME) -> GNT(POSOBJ): the presented part's pose in {B}, as located."""
+
+    def wrist(self) -> tuple[float, float, float, float, float]:
+        """The wrist pose the arm is commanded to now."""
+
+    def move_wrist(self, wrist5, speed_mm_s: float) -> None:
+        """Free point-to-point motion; returns when the arm has arrived. Raises SafetyStop."""
+
+    def servo_wrist(self, wrist5) -> None:
+        """Set the wrist target and run one control cycle (guarded motion). Raises SafetyStop."""
+
+    def wrench(self) -> np.ndarray:
+        """The sensor's reading (Fx Fy Fz Mx My Mz) after the bias reset. Raises SafetyStop when stale."""
+
+    def reset_bias(self) -> None: ...
+
+    def grasp(self, obj: str) -> bool:
+        """Close the gripper; False when the part is not between the fingers (OBJFAIL)."""
+
+    def release(self) -> None: ...
+
+    def dwell(self, seconds: float) -> None: ...
+
+    def carry_away(self, obj: str) -> None:
+        """A removed part, put down on the conveyor, is carried off (the real conveyor does it)."""
+
+    def mating_io(self, peg_side: str, hole_side: str):
+        """The runtime.control.io.MatingIO for force-controlled insertion at this hole."""
+
+    def snapshot(self) -> dict:
+        """joints_deg, steps, hand — for the trace."""
+
+    def close(self) -> None: ...

@@ -1,0 +1,289 @@
+"""The executor: runs a Plan on a Cell (simulated or serial), the same code for both.
+
+It owns ROBSTATE (§6: ASMFREE, ASMBUSY, OBJFAIL, MATFAIL), the TOUT timeout of
+every mating, the safety checks of every control cycle, and the trace.
+
+* Before anything moves, every primitive is asked of the cell (`preflight`): a
+  plan with a step this cell cannot execute does not start.
+* A failed task stops the program: the steps after it depend on it.
+* Each control cycle of a guarded motion reads the sensor once; a force or
+  torque beyond the sensor's range or the primitive's bound, a stale reading,
+  or a joint target beyond its limit stops motion in that cycle.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime import geometry, plan as P
+from runtime.cell import Cell, CellError, SafetyStop
+from runtime.trace import Trace
+
+ASMFREE, ASMBUSY, OBJFAIL, MATFAIL = "ASMFREE", "ASMBUSY", "OBJFAIL", "MATFAIL"
+DEFAULT_STRATEGY = "admittance"
+
+
+@dataclass
+class StepResult:
+    line: int
+    source: str
+    robstate: str = ASMBUSY
+    failure: str | None = None         # jam | wedge | timeout | lost_hole | force_limit | stale_sensor | no_contact | objfail | ...
+    detail: str = ""
+    time_s: float = 0.0                # cell time the task took
+    depth_mm: float | None = None      # insertion depth reached
+    peak_force_n: float = 0.0
+    peak_torque_nm: float = 0.0
+    corrections: dict = field(default_factory=dict)
+    strategy: str = ""
+    wall_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.robstate == ASMFREE
+
+    def to_dict(self) -> dict:
+        return {"line": self.line, "source": self.source, "robstate": self.robstate, "ok": self.ok,
+                "failure": self.failure, "detail": self.detail, "time_s": round(self.time_s, 4),
+                "depth_mm": None if self.depth_mm is None else round(self.depth_mm, 3),
+                "peak_force_n": round(self.peak_force_n, 3), "peak_torque_nm": round(self.peak_torque_nm, 4),
+                "corrections": self.corrections, "strategy": self.strategy, "wall_s": round(self.wall_s, 3)}
+
+
+@dataclass
+class RunResult:
+    steps: list[StepResult]
+    not_run: list[tuple[int, str]]     # steps after a failure
+    time_s: float
+    wall_s: float
+
+    @property
+    def ok(self) -> bool:
+        return all(s.ok for s in self.steps) and not self.not_run
+
+
+class _TaskFailed(Exception):
+    def __init__(self, robstate: str, failure: str, detail: str):
+        super().__init__(detail)
+        self.robstate, self.failure, self.detail = robstate, failure, detail
+
+
+def wrist_matrix(w5) -> np.ndarray:
+    x, y, z, roll, pitch = w5
+    return geometry.transform((x, y, z), geometry.rot_z(roll) @ geometry.rot_y(pitch))
+
+
+def wrist5(t: np.ndarray) -> tuple[float, float, float, float, float]:
+    roll, pitch, _ = geometry.hand_roll_pitch(t[:3, :3])
+    return (float(t[0, 3]), float(t[1, 3]), float(t[2, 3]), roll, pitch)
+
+
+class Executor:
+    def __init__(self, model, cell: Cell, trace: Trace | None = None, strategy: str | None = None,
+                 on_cycle=None):
+        """model: the runtime.cellmodel.Cell the plan was made for; cell: the backend."""
+        self.model = model
+        self.cell = cell
+        self.trace = trace or Trace(None)
+        self.default_strategy = (strategy or DEFAULT_STRATEGY).lower()
+        self.grants: dict[str, np.ndarray] = {}
+        self.on_cycle = on_cycle
+        self._line = 0
+        self._prim = ""
+
+    # ------------------------------------------------------------ checks
+    def preflight(self, plan: P.Plan) -> list[tuple[int, str]]:
+        """(line, reason) for each instruction this cell cannot execute; nothing has moved."""
+        out = []
+        for step in plan.steps:
+            for prim in step.primitives:
+                why = self.cell.unsupported(prim)
+                if why:
+                    out.append((step.line, why))
+                    break
+        return out
+
+    # ------------------------------------------------------------ running
+    def run(self, plan: P.Plan, on_result=None) -> RunResult:
+        t0, w0 = self.cell.time_s(), time.perf_counter()
+        results, not_run = [], []
+        failed = False
+        for step in plan.steps:
+            if failed:
+                not_run.append((step.line, step.source))
+                continue
+            r = self.run_step(step)
+            results.append(r)
+            if on_result:
+                on_result(r)
+            failed = not r.ok
+        return RunResult(results, not_run, self.cell.time_s() - t0, time.perf_counter() - w0)
+
+    def run_step(self, step: P.Step) -> StepResult:
+        r = StepResult(step.line, step.source)
+        t0, w0 = self.cell.time_s(), time.perf_counter()
+        self._line = step.line
+        self._event("task", robstate=ASMBUSY, source=step.source)
+        self._peaks = [0.0, 0.0]
+        try:
+            for i, prim in enumerate(step.primitives):
+                self._prim = prim.KIND
+                nxt = step.primitives[i + 1] if i + 1 < len(step.primitives) else None
+                self._do(prim, r, nxt)
+            r.robstate = ASMFREE
+        except _TaskFailed as f:
+            r.robstate, r.failure, r.detail = f.robstate, f.failure, f.detail
+        except SafetyStop as s:
+            r.robstate, r.failure, r.detail = MATFAIL, s.kind, s.detail
+            self._hold()
+        except CellError as e:
+            r.robstate, r.failure, r.detail = MATFAIL, "device", str(e)
+            self._hold()
+        except KeyboardInterrupt:
+            r.robstate, r.failure, r.detail = MATFAIL, "interrupted", "stopped by the operator"
+            self._hold()
+            self._finish(r, t0, w0)
+            raise
+        self._finish(r, t0, w0)
+        return r
+
+    def _finish(self, r: StepResult, t0: float, w0: float):
+        r.time_s = self.cell.time_s() - t0
+        r.wall_s = time.perf_counter() - w0
+        r.peak_force_n = max(r.peak_force_n, self._peaks[0])
+        r.peak_torque_nm = max(r.peak_torque_nm, self._peaks[1])
+        self._event("result", **{k: v for k, v in r.to_dict().items() if k not in ("line",)})
+
+    def _hold(self):
+        """Stop where we are: the current target, one cycle (best effort)."""
+        try:
+            self.cell.servo_wrist(self.cell.wrist())
+        except Exception:   # the cell is already in trouble; the failure is reported
+            pass
+
+    # ------------------------------------------------------------ primitives
+    def _do(self, prim, r: StepResult, nxt):
+        kind = type(prim)
+        if kind is P.Request:
+            self.grants[prim.obj] = np.asarray(self.cell.request(prim.obj), dtype=float)
+            self._event("grant", obj=prim.obj, pose=wrist5(self.grants[prim.obj]))
+        elif kind is P.MoveFree:
+            target = self._granted(prim)
+            self._event("move", why=prim.why, target=target)
+            self.cell.move_wrist(target, prim.speed_mm_s)
+        elif kind is P.Grasp:
+            if not self.cell.grasp(prim.obj):
+                raise _TaskFailed(OBJFAIL, "objfail", f"the gripper closed without {prim.obj} between its fingers")
+            self._event("grasp", obj=prim.obj)
+            self.cell.reset_bias()     # §5.3.1: RB before the peg touches, so readings are contact forces
+        elif kind is P.Release:
+            self.cell.release()
+            self._event("release", obj=prim.obj)
+        elif kind is P.MoveGuarded:
+            touched = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.stop_force_n,
+                                    limit=self.cell.force_range_n, timeout=None, phase="contact")
+            if prim.contact and not touched and not isinstance(nxt, (P.Insert, P.Press)):
+                raise _TaskFailed(MATFAIL, "no_contact", f"no contact within {prim.distance_mm:g} mm: the part is not where it should be")
+        elif kind is P.Press:
+            reached = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_n,
+                                    limit=self.cell.force_range_n, timeout=prim.timeout_s, phase=prim.why or "press")
+            if prim.why in ("press_fit", "retain", "seat") and reached:
+                raise _TaskFailed(MATFAIL, "jam", f"{prim.force_n:g} N reached before {prim.distance_mm:g} mm")
+        elif kind is P.Pull:
+            if self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_limit_n,
+                             limit=self.cell.force_range_n, timeout=prim.timeout_s, phase="pull"):
+                raise _TaskFailed(MATFAIL, "stuck", f"{prim.obj} holds with more than {prim.force_limit_n:g} N")
+        elif kind is P.Dwell:
+            self._event("dwell", seconds=prim.seconds, action=prim.action)
+            self.cell.dwell(prim.seconds)
+        elif kind is P.Insert:
+            self._insert(prim, r)
+        elif kind is P.Mated:
+            self._event("mated", obj=prim.obj, side=prim.side, relation=prim.relation, asm_side=prim.asm_side,
+                        removed=prim.removed)
+            if prim.removed:
+                self.cell.carry_away(prim.obj)
+        else:
+            raise _TaskFailed(MATFAIL, "unsupported", f"{prim.KIND} is not executable on the {self.cell.name} backend yet")
+
+    def _granted(self, prim: P.MoveFree):
+        """A move planned on a part's nominal pose, corrected by where GNT(POSOBJ) says it is."""
+        if not prim.grant or prim.grant not in self.grants:
+            return prim.wrist
+        nominal = self.model.object_in_base(prim.grant)
+        t = self.grants[prim.grant] @ geometry.inverse(nominal) @ wrist_matrix(prim.wrist)
+        return wrist5(t)
+
+    def _guarded(self, direction, distance_mm, speed_mm_s, stop_force, limit, timeout, phase) -> bool:
+        """Straight motion until |F| ≥ stop_force (True) or the distance is done (False)."""
+        cell = self.cell
+        d = np.asarray(direction, dtype=float)
+        d = d / (np.linalg.norm(d) or 1.0)
+        start = cell.wrist()
+        step = max(speed_mm_s * cell.cycle_s, 1e-4)
+        n = max(1, math.ceil(distance_mm / step))
+        t_end = cell.time_s() + (timeout if timeout else n * cell.cycle_s * 4 + 5.0)
+        for i in range(1, n + 1):
+            s = min(i * step, distance_mm)
+            target = (start[0] + d[0] * s, start[1] + d[1] * s, start[2] + d[2] * s, start[3], start[4])
+            cell.servo_wrist(target)
+            w = cell.wrench()
+            f = float(np.linalg.norm(w[:3]))
+            m = float(np.linalg.norm(w[3:]))
+            self._peak(f, m)
+            self._cycle(phase, w)
+            if f > limit or m > cell.torque_range_nm:
+                raise SafetyStop("force_limit", f"|F| = {f:.1f} N, |M| = {m:.3f} N·m beyond the sensor's range")
+            if f >= stop_force:
+                return True
+            if cell.time_s() > t_end:
+                raise _TaskFailed(MATFAIL, "timeout", f"TOUT: {phase} did not finish in {timeout or 0:g} s")
+        return False
+
+    def _insert(self, prim: P.Insert, r: StepResult):
+        from runtime.control import get_strategy      # not needed to compile or check a program
+        name = prim.strategy if prim.strategy not in ("", "auto") else self.default_strategy
+        strategy = get_strategy(name)
+        r.strategy = name
+        io = self.cell.mating_io(prim.peg_side, prim.hole_side)
+        self._event("insert", strategy=name, depth_mm=prim.depth_mm)
+
+        def hook(sample):
+            w = getattr(sample, "wrench", None)
+            if w is not None:
+                self._cycle(getattr(sample, "phase", "insert"), w, depth=getattr(sample, "depth_mm", None))
+
+        t0 = self.cell.time_s()
+        try:
+            res = strategy.run(io, prim, hook)
+        except Exception as exc:
+            res = getattr(exc, "mating_result", None)
+            if res is None:
+                raise
+        r.depth_mm = res.depth_mm
+        r.peak_force_n = max(r.peak_force_n, res.peak_force_n)
+        r.peak_torque_nm = max(r.peak_torque_nm, res.peak_torque_nm)
+        r.corrections = res.corrections.as_dict() if hasattr(res.corrections, "as_dict") else dict(res.corrections)
+        if self.cell.time_s() - t0 > prim.timeout_s + 1e-9 and res.ok:
+            raise _TaskFailed(MATFAIL, "timeout", f"TOUT: the insertion took longer than {prim.timeout_s:g} s")
+        if not res.ok:
+            raise _TaskFailed(MATFAIL, res.failure or "failed", f"insertion stopped at {res.depth_mm:.2f} mm: {res.failure}")
+
+    # ------------------------------------------------------------ bookkeeping
+    def _peak(self, f: float, m: float):
+        self._peaks[0] = max(self._peaks[0], f)
+        self._peaks[1] = max(self._peaks[1], m)
+
+    def _cycle(self, phase: str, w, depth=None):
+        snap = self.cell.snapshot()
+        rec = dict(t=self.cell.time_s(), line=self._line, prim=self._prim, event="cycle", phase=phase,
+                   wrench=list(np.asarray(w, dtype=float)), depth_mm=depth, **snap)
+        self.trace.write(**rec)
+        if self.on_cycle:
+            self.on_cycle(rec)
+
+    def _event(self, event: str, **kw):
+        self.trace.write(t=self.cell.time_s(), line=self._line, prim=self._prim, event=event, **kw)

@@ -1,0 +1,115 @@
+"""The MuJoCo cell behind the executor's Cell interface (runtime/cell.py).
+
+Joint targets are always checked against the robot model's limits before they
+are sent: an unreachable wrist pose stops the motion (SafetyStop) instead of
+being clipped silently.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from runtime import plan as P
+from runtime.cell import SafetyStop
+from runtime.robots.sir1 import Unreachable
+from runtime.sim.cell import SimCell
+from runtime.sim.mating_io import SimMatingIO
+
+# What the simulator cannot do physically (yet), and why.
+_NOT_YET = {
+    P.Twist: "twisting a bayonet is not modelled in the simulator yet",
+    P.Screw: "threads are not modelled in the simulator yet",
+    P.Flip: "the cell has no flip station in the simulator yet",
+}
+_INTERFERENCE = ("press_fit", "retain", "seat")
+
+
+class SimBackend:
+    name = "sim"
+
+    def __init__(self, model, seed: int = 0, sim: SimCell | None = None):
+        self.model = model
+        self.sim = sim or SimCell.from_cell(model, seed=seed)
+        self.robot = self.sim.robot
+        self.cycle_s = 1.0 / model.sensor.rate_hz
+        self.force_range_n = model.sensor.force_range_n
+        self.torque_range_nm = model.sensor.torque_range_nm
+
+    # ------------------------------------------------------------ interface
+    def time_s(self) -> float:
+        return self.sim.time
+
+    def unsupported(self, prim) -> str | None:
+        why = _NOT_YET.get(type(prim))
+        if why:
+            return f"{prim.KIND} is not executable on this backend yet: {why}"
+        if type(prim) is P.Press and prim.why in _INTERFERENCE:
+            return f"PRESS ({prim.why}) is not executable on this backend yet: interference fits are not simulated"
+        return None
+
+    def request(self, obj: str) -> np.ndarray:
+        return self.sim.present(obj).matrix()
+
+    def wrist(self):
+        t = np.asarray(self.robot.fk(self.sim.joint_targets_deg()).matrix)
+        from runtime.executor import wrist5
+        return wrist5(t)
+
+    def _joints(self, w5) -> np.ndarray:
+        try:
+            return self.robot.reach(*w5).joints_deg
+        except Unreachable as exc:
+            raise SafetyStop("joint_limit", f"target {tuple(round(v, 1) for v in w5)} not sent: {exc}") from None
+
+    def move_wrist(self, w5, speed_mm_s: float) -> None:
+        q = self._joints(w5)
+        here = self.wrist()
+        dist = math.dist(here[:3], w5[:3])
+        turn = float(np.max(np.abs(q - self.sim.joint_targets_deg())))
+        duration = max(0.1, dist / max(speed_mm_s, 1e-3), turn / 90.0)   # ≤ 90°/s on any joint
+        self.sim.move_joints_deg(q, duration_s=duration, settle_s=0.1)
+
+    def servo_wrist(self, w5) -> None:
+        self.sim.command_joints_deg(self._joints(w5))
+        self.sim.advance(self.cycle_s)
+
+    def wrench(self) -> np.ndarray:
+        w = self.sim.sensor_wrench()
+        if self.sim.sensor.over_range:
+            raise SafetyStop("force_limit", "the FS6-120A reads beyond its range")
+        return w
+
+    def reset_bias(self) -> None:
+        self.sim.reset_bias()
+
+    def grasp(self, obj: str) -> bool:
+        return bool(self.sim.grasp(obj))
+
+    def release(self) -> None:
+        self.sim.release()
+        self.sim.advance(0.1)
+
+    def dwell(self, seconds: float) -> None:
+        self.sim.advance(seconds)
+
+    def carry_away(self, obj: str) -> None:
+        self.sim.advance(0.2)                   # let it settle on the belt, then the belt takes it
+        self.sim._park(self.sim._object(obj))
+
+    def mating_io(self, peg_side: str, hole_side: str):
+        return SimMatingIO(self.sim, peg_side, hole_side)
+
+    def snapshot(self) -> dict:
+        q = self.sim.arm_joints_deg()
+        t = np.asarray(self.robot.fk(q).matrix)
+        from runtime.executor import wrist5
+        try:
+            steps = list(self.robot.joints_to_steps(q))
+        except Exception:
+            steps = None
+        return {"joints_deg": [round(float(v), 4) for v in q], "steps": steps,
+                "hand": [round(v, 3) for v in wrist5(t)]}
+
+    def close(self) -> None:
+        pass
