@@ -42,8 +42,9 @@ class Cell(Protocol):
     def wrist(self) -> tuple[float, float, float, float, float]:
         """The wrist pose the arm is commanded to now."""
 
-    def move_wrist(self, wrist5, speed_mm_s: float) -> None:
-        """Free point-to-point motion; returns when the arm has arrived. Raises SafetyStop."""
+    def move_wrist(self, wrist5, speed_mm_s: float, force_limit_n: float) -> None:
+        """Free point-to-point motion; returns when the arm has arrived. The sensor is read
+        every control cycle and a force beyond force_limit_n stops it (SafetyStop)."""
 
     def servo_wrist(self, wrist5) -> None:
         """Set the wrist target and run one control cycle (guarded motion). Raises SafetyStop."""

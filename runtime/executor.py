@@ -173,7 +173,8 @@ class Executor:
         elif kind is P.MoveFree:
             target = self._granted(prim)
             self._event("move", why=prim.why, target=target)
-            self.cell.move_wrist(target, prim.speed_mm_s)
+            # free motion expects no contact: anything above the contact force is a collision
+            self.cell.move_wrist(target, prim.speed_mm_s, self._free_limit())
         elif kind is P.Grasp:
             if not self.cell.grasp(prim.obj):
                 raise _TaskFailed(OBJFAIL, "objfail", f"the gripper closed without {prim.obj} between its fingers")
@@ -209,6 +210,10 @@ class Executor:
         else:
             raise _TaskFailed(MATFAIL, "unsupported", f"{prim.KIND} is not executable on the {self.cell.name} backend yet")
 
+    def _free_limit(self) -> float:
+        d = self.model.defaults
+        return min(d.force_limit_n, self.cell.force_range_n)
+
     def _granted(self, prim: P.MoveFree):
         """A move planned on a part's nominal pose, corrected by where GNT(POSOBJ) says it is."""
         if not prim.grant or prim.grant not in self.grants:
@@ -225,9 +230,13 @@ class Executor:
         start = cell.wrist()
         step = max(speed_mm_s * cell.cycle_s, 1e-4)
         n = max(1, math.ceil(distance_mm / step))
-        t_end = cell.time_s() + (timeout if timeout else n * cell.cycle_s * 4 + 5.0)
-        for i in range(1, n + 1):
-            s = min(i * step, distance_mm)
+        # TOUT when the primitive has one; else ten times the nominal duration (a slowed approach is fine)
+        t_end = cell.time_s() + (timeout if timeout else n * cell.cycle_s * 10 + 5.0)
+        s, f = 0.0, 0.0
+        while s < distance_mm - 1e-9:
+            # Against a stiff contact a full step overshoots the force by far: once the force
+            # builds up, the step shrinks with the force still to go (down to a tenth).
+            s = min(s + step * max(0.1, 1.0 - f / stop_force), distance_mm)
             target = (start[0] + d[0] * s, start[1] + d[1] * s, start[2] + d[2] * s, start[3], start[4])
             cell.servo_wrist(target)
             w = cell.wrench()

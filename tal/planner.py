@@ -185,18 +185,22 @@ def position(c: _Ctx) -> float:
 def contact(c: _Ctx, up: float, stop_force: float):
     """Bring {P} onto {H}: guarded unless FREE_MOVE.
 
-    Free motion brings {P} to within the location uncertainty of {H} (one
-    contact margin above it); only the last stretch, two margins long, is
-    guarded at the slow mating speed.
+    Free motion brings {P} to POSITION_MARGINS contact margins above {H}
+    (the location and grasp uncertainty); only that last stretch, and one
+    margin beyond, is guarded at the slow mating speed.
     """
     if c.guarded:
         margin = _contact_margin(c)
-        c.move_to_target(margin, "position")
-        c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=2 * margin, speed_mm_s=c.mate_speed,
-               stop_force_n=stop_force, contact=True, why="contact")
+        c.move_to_target(POSITION_MARGINS * margin, "position")
+        c.emit(P.MoveGuarded, direction=c.axis_in(), distance_mm=(POSITION_MARGINS + 1) * margin,
+               speed_mm_s=c.mate_speed, stop_force_n=stop_force, contact=True, why="contact")
     else:
         c.move_to_target(0.0, "position")
 
+
+# Free motion stops this many contact margins short of the contact (the grasp
+# adds its own error along the approach), the guarded move covers the rest.
+POSITION_MARGINS = 3
 
 # A guarded move may run this far past the nominal contact before it reports
 # a miss (at least; more where the vision's noise is larger).
@@ -324,11 +328,18 @@ def force_fit(c: _Ctx):
 
 def rmv_loc_pin(c: _Ctx):
     pick_assembled(c)
-    up = c.approach_mm()
-    engaged = _engaged_mm(c)
-    c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=engaged + up,
-           force_limit_n=float(c.param("FORCETHR", c.d.force_limit_n)), speed_mm_s=c.mate_speed, timeout_s=c.timeout)
-    _take_away(c, up)
+    _pull_out(c, _engaged_mm(c))
+    _take_away(c, c.approach_mm())
+
+
+def _pull_out(c: _Ctx, engaged: float):
+    """Free the part from its side: a force-limited PULL while it is engaged (GUARDED), then lift it clear."""
+    pose = c.world.poses[c.task.obj]
+    if c.guarded:
+        c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=engaged + _contact_margin(c),
+               force_limit_n=float(c.param("FORCETHR", c.d.force_limit_n)), speed_mm_s=c.mate_speed,
+               timeout_s=c.timeout)
+    c.move_to_object(pose, engaged + c.approach_mm(), "lift")
 
 
 def _engaged_mm(c: _Ctx) -> float:
@@ -385,11 +396,8 @@ def weld_sold(c: _Ctx):
 
 def rmv_temp_sup(c: _Ctx):
     pick_assembled(c)
-    up = c.approach_mm()
-    c.emit(P.Pull, obj=c.task.obj, direction=c.axis_out(), distance_mm=up,
-           force_limit_n=float(c.param("FORCETHR", c.d.force_limit_n)), speed_mm_s=c.mate_speed,
-           timeout_s=c.timeout)
-    _take_away(c, up)
+    _pull_out(c, 0.0)
+    _take_away(c, c.approach_mm())
 
 
 EXPANSIONS = {

@@ -62,13 +62,30 @@ class SimBackend:
         except Unreachable as exc:
             raise SafetyStop("joint_limit", f"target {tuple(round(v, 1) for v in w5)} not sent: {exc}") from None
 
-    def move_wrist(self, w5, speed_mm_s: float) -> None:
-        q = self._joints(w5)
-        here = self.wrist()
-        dist = math.dist(here[:3], w5[:3])
-        turn = float(np.max(np.abs(q - self.sim.joint_targets_deg())))
+    def move_wrist(self, w5, speed_mm_s: float, force_limit_n: float) -> None:
+        """Joint-interpolated point-to-point motion (as the SIR-1's controller moves), the sensor
+        read every control cycle: an unexpected contact beyond force_limit_n stops it there."""
+        goal = self._joints(w5)
+        start = self.sim.joint_targets_deg()
+        dist = math.dist(self.wrist()[:3], w5[:3])
+        turn = float(np.max(np.abs(goal - start)))
         duration = max(0.1, dist / max(speed_mm_s, 1e-3), turn / 90.0)   # ≤ 90°/s on any joint
-        self.sim.move_joints_deg(q, duration_s=duration, settle_s=0.1)
+        n = max(1, math.ceil(duration / self.cycle_s))
+        for i in range(1, n + 1):
+            a = 0.5 - 0.5 * math.cos(math.pi * i / n)
+            self.sim.command_joints_deg(start + a * (goal - start))
+            self.sim.advance(self.cycle_s)
+            self._watch(force_limit_n)
+        for _ in range(max(1, round(0.1 / self.cycle_s))):                # settle
+            self.sim.advance(self.cycle_s)
+            self._watch(force_limit_n)
+
+    def _watch(self, force_limit_n: float) -> None:
+        w = self.wrench()
+        f = float(np.linalg.norm(w[:3]))
+        if f > force_limit_n:
+            self.sim.command_joints_deg(self.sim.arm_joints_deg())        # stop where it is
+            raise SafetyStop("collision", f"{f:.1f} N during free motion (limit {force_limit_n:g} N)")
 
     def servo_wrist(self, w5) -> None:
         self.sim.command_joints_deg(self._joints(w5))
