@@ -42,12 +42,13 @@ class AstekDriver:
     """The FS6-120A force/torque sensor on one serial line."""
 
     def __init__(self, url: str, baud: int = 9600, timeout_s: float = 1.0, *, retries: int = 3,
-                 stale_repeats: int = 8):
+                 stale_repeats: int = 8, autobaud: bool = False):
         if stale_repeats < 2:
             raise ValueError("stale_repeats must be >= 2")
         self._line = SerialLine(url, baud, timeout_s, device=DEVICE)
         self.retries = int(retries)
         self.stale_repeats = int(stale_repeats)
+        self.autobaud = autobaud
         self.banner: str | None = None
         self._streaming: bool | None = None   # None: unknown, stop it before a command
         self._tail = False                    # the buffer starts mid-record: drop up to EOL
@@ -62,15 +63,37 @@ class AstekDriver:
 
     def open(self) -> "AstekDriver":
         """Open the line, wait for the "...120A" banner (Appendix F
-        open_com_link), and leave the output inhibited."""
+        open_com_link), and leave the output inhibited. With autobaud, a
+        sensor that does not answer at `baud` is looked for at the other
+        rates of the CR table (it may have been switched by an earlier run)."""
         self._line.open()
         try:
-            self.banner = self._retrying("BANNER", self._banner_once)
+            try:
+                self.banner = self._retrying("BANNER", self._banner_once)
+            except (DeviceTimeout, ProtocolError):
+                if not self.autobaud:
+                    raise
+                self.banner = self._search_baud()
             self.stop_output()
         except DeviceError:
             self._line.close()
             raise
         return self
+
+    def _search_baud(self) -> str:
+        first = self._line.baud
+        for baud in sorted(p.BAUD_RATE_CODE, reverse=True):
+            if baud == first:
+                continue
+            self._line.set_baud(baud)
+            try:
+                banner = self._banner_once()
+                log.warning("FS6-120A answered at %d baud, not %d", baud, first)
+                return banner
+            except (DeviceTimeout, ProtocolError):
+                self._line.resync(budget_s=0.0)
+        self._line.set_baud(first)
+        raise DeviceTimeout("no banner at any line speed", device=DEVICE, command="BANNER")
 
     def close(self) -> None:
         if self._line.is_open and self._streaming is not False:

@@ -12,9 +12,16 @@ import time
 
 import serial
 
+try:
+    from termios import error as _TermiosError   # tcdrain/tcflush/tcsetattr raise it, not OSError
+except ImportError:  # not a POSIX system
+    class _TermiosError(Exception):
+        pass
+
 from .errors import DeviceDisconnected, DeviceError, DeviceTimeout, ProtocolError
 
 BITS_PER_BYTE = 10   # 8N1: start + 8 data + stop
+IO_ERRORS = (serial.SerialException, OSError, _TermiosError)
 
 
 class SerialLine:
@@ -44,7 +51,7 @@ class SerialLine:
                 self._ser = serial.serial_for_url(self.url, exclusive=True, **kw)
             except (ValueError, TypeError, NotImplementedError):
                 self._ser = serial.serial_for_url(self.url, **kw)   # no exclusive access here
-        except (serial.SerialException, OSError) as exc:
+        except IO_ERRORS as exc:
             raise DeviceDisconnected(f"cannot open {self.url}: {exc}", device=self.device) from None
         self._rx.clear()
 
@@ -53,7 +60,7 @@ class SerialLine:
         if ser is not None:
             try:
                 ser.close()
-            except (serial.SerialException, OSError):
+            except IO_ERRORS:
                 pass
 
     def set_baud(self, baud: int) -> None:
@@ -62,7 +69,7 @@ class SerialLine:
         if self._ser is not None:
             try:
                 self._ser.baudrate = self.baud
-            except (serial.SerialException, OSError, ValueError) as exc:
+            except IO_ERRORS + (ValueError,) as exc:
                 raise DeviceDisconnected(f"cannot set {baud} baud: {exc}", device=self.device) from None
 
     # -------------------------------------------------------------- timing
@@ -87,11 +94,10 @@ class SerialLine:
     def write(self, data: bytes, command: str | None = None) -> None:
         ser = self._port()
         try:
-            ser.write(data)
-            ser.flush()
+            ser.write(data)   # no flush(): tcdrain has no timeout
         except serial.SerialTimeoutException:
             raise DeviceTimeout("write timed out", device=self.device, command=command) from None
-        except (serial.SerialException, OSError) as exc:
+        except IO_ERRORS as exc:
             raise DeviceDisconnected(f"write failed: {exc}", device=self.device, command=command) from None
 
     def _fill(self, command: str | None) -> bool:
@@ -100,7 +106,7 @@ class SerialLine:
         try:
             n = ser.in_waiting
             chunk = ser.read(n if n > 1 else 1)
-        except (serial.SerialException, OSError) as exc:
+        except IO_ERRORS as exc:
             raise DeviceDisconnected(f"read failed: {exc}", device=self.device, command=command) from None
         if chunk:
             self._rx += chunk
@@ -123,19 +129,23 @@ class SerialLine:
                 raise ProtocolError(f"no {terminator!r} within {max_bytes} bytes", reply=junk,
                                     device=self.device, command=command)
             if time.monotonic() >= deadline:
-                partial = bytes(self._rx)
-                self._rx.clear()
-                what = "no reply" if not partial else f"incomplete reply {partial!r}"
-                raise DeviceTimeout(what, partial=partial, device=self.device, command=command)
+                self._expired(command)
             self._fill(command)
+
+    def _expired(self, command: str | None):
+        """The deadline passed: silence is a timeout, a part of a reply is a
+        truncated (or garbled) reply."""
+        partial = bytes(self._rx)
+        self._rx.clear()
+        if partial:
+            raise ProtocolError(f"incomplete reply {partial[-80:]!r}", reply=partial,
+                                device=self.device, command=command)
+        raise DeviceTimeout("no reply", device=self.device, command=command)
 
     def read_exact(self, n: int, deadline: float, *, command: str | None = None) -> bytes:
         while len(self._rx) < n:
             if time.monotonic() >= deadline:
-                partial = bytes(self._rx)
-                self._rx.clear()
-                what = "no reply" if not partial else f"incomplete reply {partial!r}"
-                raise DeviceTimeout(what, partial=partial, device=self.device, command=command)
+                self._expired(command)
             self._fill(command)
         out = bytes(self._rx[:n])
         del self._rx[:n]
@@ -155,7 +165,7 @@ class SerialLine:
                 if not chunk:
                     return
                 self._rx += chunk
-        except (serial.SerialException, OSError) as exc:
+        except IO_ERRORS as exc:
             raise DeviceDisconnected(f"read failed: {exc}", device=self.device, command=command) from None
 
     def wait_more(self, deadline: float, command: str | None = None) -> None:
@@ -193,7 +203,7 @@ class SerialLine:
         ser = self._port()
         try:
             ser.reset_input_buffer()
-        except (serial.SerialException, OSError) as exc:
+        except IO_ERRORS as exc:
             raise DeviceDisconnected(f"flush failed: {exc}", device=self.device) from None
         self.read_available()   # sockets have no input buffer to reset
 

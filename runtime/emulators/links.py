@@ -237,9 +237,14 @@ class PtyLink(Link):
             self.pacer.transmit(data, self._write)
 
     def drop(self) -> None:
-        old = self.url
-        self._close_fds()
+        # the new pty exists (and self.url names it) before the host sees the old one go
+        old, old_fds = self.url, (self._master, self._slave)
         self._open_pty()
+        for fd in old_fds:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
         log.info("pty %s closed (fault); the device is now at %s", old, self.url)
 
     def close(self) -> None:
@@ -277,12 +282,23 @@ class TcpLink(Link):
 
     def _accept(self) -> None:
         conn, _ = self._srv.accept()
-        if self._client is not None:
+        if self._client is not None and not self._client_gone():
             conn.close()
             return
+        self._hang_up()
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         conn.setblocking(False)       # a host that stops reading must not stall the device
         self._client = conn
+
+    def _client_gone(self) -> bool:
+        """The current host has hung up but we have not read its EOF yet
+        (a quick reconnect): peek without taking its pending bytes."""
+        try:
+            return self._client.recv(1, socket.MSG_PEEK) == b""
+        except BlockingIOError:
+            return False
+        except OSError:
+            return True
 
     def _hang_up(self) -> None:
         if self._client is not None:
