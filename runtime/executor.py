@@ -193,6 +193,8 @@ class Executor:
                                     limit=self.cell.force_range_n, timeout=prim.timeout_s, phase=prim.why or "press")
             if prim.why in ("press_fit", "retain", "seat") and reached:
                 raise _TaskFailed(MATFAIL, "jam", f"{prim.force_n:g} N reached before {prim.distance_mm:g} mm")
+            if prim.why == "hold" and not reached:
+                raise _TaskFailed(MATFAIL, "no_force", f"{prim.force_n:g} N not reached within {prim.distance_mm:g} mm")
         elif kind is P.Pull:
             if self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_limit_n,
                              limit=self.cell.force_range_n, timeout=prim.timeout_s, phase="pull"):
