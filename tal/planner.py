@@ -423,31 +423,48 @@ def initial_world(cell: Cell) -> _World:
     return w
 
 
-def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, list[Diagnostic]]:
-    world = initial_world(cell)
-    steps, diags = [], []
-    poses: dict = {}
-    # An expansion depends only on the task (less its line) and where its two parts are, so a
-    # task that comes again in the same situation is expanded once (long programs repeat a lot).
-    memo: dict = {}
-    for t in tasks:
+class Planner:
+    """Plans tasks in order, keeping where the parts are between calls (the REPL plans one at a time)."""
+
+    def __init__(self, cell: Cell):
+        self.cell = cell
+        self.world = initial_world(cell)
+        self._poses: dict = {}
+        # An expansion depends only on the task (less its line) and where its two parts are, so a
+        # task that comes again in the same situation is expanded once (long programs repeat a lot).
+        self._memo: dict = {}
+
+    def plan(self, t: Task) -> P.Step:
+        """The step of one task; raises PlanningError. The world moves on only when it succeeds."""
+        cell, world = self.cell, self.world
         host = cell.sides[t.asm_side].obj
         key = (t.verb, t.obj, t.obj_side, t.relation, t.asm_side, t.modifier, tuple(sorted(t.params.items())),
                world.poses[t.obj].tobytes(), world.poses[host].tobytes())
-        hit = memo.get(key)
+        hit = self._memo.get(key)
         if hit is None:
-            ctx = _Ctx(cell, t, world, cache=poses)
+            before = world.poses[t.obj]
+            ctx = _Ctx(cell, t, world, cache=self._poses)
             try:
                 EXPANSIONS[t.verb](ctx)
-            except PlanningError as exc:
-                diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
-                continue
-            hit = memo[key] = (tuple(ctx.prims), world.poses[t.obj])
+            except PlanningError:
+                world.poses[t.obj] = before
+                raise
+            hit = self._memo[key] = (tuple(ctx.prims), world.poses[t.obj])
             prims = hit[0]
         else:
             prims = tuple(_relined(p, t.line) for p in hit[0])
             world.poses[t.obj] = hit[1]
-        steps.append(P.Step(t.line, t.source, prims))
+        return P.Step(t.line, t.source, prims)
+
+
+def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, list[Diagnostic]]:
+    planner = Planner(cell)
+    steps, diags = [], []
+    for t in tasks:
+        try:
+            steps.append(planner.plan(t))
+        except PlanningError as exc:
+            diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
     return P.Plan(cell.name, cell_path, tuple(steps)), diags
 
 
