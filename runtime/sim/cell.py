@@ -77,12 +77,13 @@ class SimObject:
 class SimHole:
     side: str
     index: int                   # pattern index
-    mocap: int                   # mocap id of the rings
+    body: int                    # the rings' body
     T: np.ndarray                # {H} in world (m)
     geometry: hole_mod.HoleGeometry
     geoms: list[int] = field(default_factory=list)       # every box of the hole (rings, corners, floor)
     mouth: np.ndarray = field(default_factory=lambda: np.zeros(0, int))   # top ring, chamfer, corners
     mouth_on: bool = True
+    quat_rel: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))   # rings in their parent, unturned
 
 
 def frame_from_matrix(t: np.ndarray) -> Frame:
@@ -185,30 +186,37 @@ class SimCell:
                 so.body = m.body(f"part_{so.name}").id
                 so.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == so.body]
                 so.weld = m.equality(f"grasp_{so.name}").id
-        for side, index, hg, T in hole_specs:
+        for side, index, hg, T, T_rel in hole_specs:
             body = m.body(f"hole_{side}_{index}")
             prefix = f"{side}_{index}_"
             mine = [g for g in range(m.ngeom) if (m.geom(g).name or "").startswith(prefix)]
             mouth = [g for g in mine if any(k in m.geom(g).name[len(prefix):] for k in ("top", "chamfer", "corner"))]
-            self._holes.append(SimHole(side, index, int(m.body_mocapid[body.id]), T, hg, mine,
-                                       np.array(mouth, int)))
+            self._holes.append(SimHole(side, index, body.id, T, hg, mine, np.array(mouth, int),
+                                       quat_rel=_quat(T_rel[:3, :3])))
         self._hole_arrays = {
             "R": np.array([h.T[:3, :3] for h in self._holes]).reshape(-1, 3, 3),
             "o": np.array([h.T[:3, 3] for h in self._holes]).reshape(-1, 3),
-            "q": np.array([_quat(h.T[:3, :3]) for h in self._holes]).reshape(-1, 4),
+            "q": np.array([h.quat_rel for h in self._holes]).reshape(-1, 4),
             "outer": np.array([h.geometry.outer for h in self._holes]),
             "depth": np.array([h.geometry.depth for h in self._holes]),
             "mouth_on": np.ones(len(self._holes), bool),
         }
         # a part farther than this from a hole's entrance cannot touch the hole
         self._hole_arrays["cull"] = np.hypot(self._hole_arrays["outer"] * 1.5, self._hole_arrays["depth"]) + 0.01
-        on = np.zeros(m.ngeom, bool)
-        for name in self._sensor_parts:
-            on[[m.geom(g).id for g in self._sensor_geom_names[name]]] = True
-        for h in self._holes:
-            if h.side in self._sensor_hole_sides:
-                on[h.geoms] = True
-        self._on_sensor = on
+        # Geoms whose contacts load the sensor: everything in the plate's subtree.
+        plate = m.body("fs6_plate").id
+        under = np.zeros(m.nbody, bool)
+        for b in range(m.nbody):
+            k = b
+            while k > 0 and k != plate:
+                k = m.body_parentid[k]
+            under[b] = k == plate
+        self._on_sensor = under[m.geom_bodyid]
+        fa, ta = m.sensor("fs6_force").adr[0], m.sensor("fs6_torque").adr[0]
+        assert ta == fa + 3, "the force and torque sensors must be adjacent"
+        self._fs6_span = (int(fa), int(fa) + 6)
+        self._acc = np.zeros(6)
+        self._nacc = 0
         self._sensor_mass = sum(self.cell.objects[n].mass_kg for n in self._sensor_parts)
         self._sensor_com = self._sensor_com_world()
         self._T_S = _to_m(cell.T_S_B.matrix())
@@ -243,50 +251,66 @@ class SimCell:
                     friction=[mu, mu * S.TORSION_RATIO, mu * S.ROLLING_RATIO])
 
     def _static_kw(self, mu: float) -> dict:
-        return dict(contype=S.GROUP_STATIC, conaffinity=0, **self._contact_kw(mu))
+        return dict(contype=S.GROUP_STATIC, conaffinity=0, density=0.0, **self._contact_kw(mu))
 
     def _part_kw(self, mu: float) -> dict:
         return dict(contype=S.GROUP_PART, conaffinity=S.GROUP_STATIC | S.GROUP_PART, **self._contact_kw(mu))
 
     # -- fixed objects: the fixture, the block and its holes, the sensor ----
     def _build_fixed(self, spec, facets):
+        """Static geometry. The FS6-120A is a body at {S}; the objects standing
+        on it are geoms of its child body, the 'plate', so that MuJoCo's own
+        force and torque sensors at {S} read exactly what the plate puts on it."""
         cell = self.cell
         hole_specs = []
-        self._sensor_geom_names: dict[str, list[str]] = {}
-        self._sensor_hole_sides: set[str] = set()
-        fixed = [o for o in cell.objects.values() if o.location.kind == "fixed"]
         T_S = cell.T_S_B.matrix()
+        T_S_inv = G.inverse(T_S)
+        fixed = [o for o in cell.objects.values() if o.location.kind == "fixed"]
         sensor_bottom_s = None
+        on = {}
         for o in fixed:
-            T_obj = cell.object_in_base(o.name)             # mm
-            bottom_s = (G.inverse(T_S) @ T_obj)[2, 3] - o.height_mm / 2
-            on_sensor = o.location.frame == "S" and bottom_s > -1e-6
-            if o.location.frame == "S" and bottom_s <= -1e-6:
-                top_s = bottom_s + o.height_mm
-                sensor_bottom_s = top_s if sensor_bottom_s is None else max(sensor_bottom_s, min(top_s, 0.0))
-            names = self._build_static_object(spec, o, T_obj, facets, hole_specs)
-            self._objects[o.name] = SimObject(o.name, o, -1, [], False, state="fixed")
-            if on_sensor:
-                self._sensor_parts.append(o.name)
-                self._sensor_geom_names[o.name] = names
-                self._sensor_hole_sides |= {s.name for s in o.sides.values() if s.kind == "hole"}
-        # The FS6-120A: a cylinder from whatever it stands on up to {S} (its top
-        # plate, where the part with the hole is fixed).
+            bottom_s = (T_S_inv @ cell.object_in_base(o.name))[2, 3] - o.height_mm / 2
+            on[o.name] = o.location.frame == "S" and bottom_s > -1e-6
+            if o.location.frame == "S" and not on[o.name]:
+                top_s = min(bottom_s + o.height_mm, 0.0)
+                sensor_bottom_s = top_s if sensor_bottom_s is None else max(sensor_bottom_s, top_s)
+        # The FS6-120A: a cylinder from what it stands on up to {S}, its top plate.
         bottom = -50.0 if sensor_bottom_s is None or sensor_bottom_s >= 0 else sensor_bottom_s
-        T_sensor = _to_m(T_S @ G.translate(0, 0, bottom / 2))
-        spec.worldbody.add_geom(name="fs6_120a", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                size=[SENSOR_RADIUS_MM * MM, -bottom / 2 * MM], rgba=[0.6, 0.6, 0.65, 1],
-                                **_pose_kw(T_sensor), **self._static_kw(0.5))
-        spec.worldbody.add_site(name="sensor", **_pose_kw(_to_m(T_S)), size=[0.005] * 3)
+        fs6 = spec.worldbody.add_body(name="fs6_120a", **_pose_kw(_to_m(T_S)))
+        fs6.add_geom(name="fs6_120a", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                     size=[SENSOR_RADIUS_MM * MM, -bottom / 2 * MM], pos=[0, 0, bottom / 2 * MM],
+                     rgba=[0.6, 0.6, 0.65, 1], **self._static_kw(0.5))
+        plate = fs6.add_body(name="fs6_plate")
+        plate.add_site(name="fs6", size=[0.005] * 3)
+        spec.add_sensor(name="fs6_force", type=mujoco.mjtSensor.mjSENS_FORCE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="fs6")
+        spec.add_sensor(name="fs6_torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="fs6")
+        for o in fixed:
+            parent, T_parent = (plate, T_S) if on[o.name] else (spec.worldbody, np.eye(4))
+            self._build_static_object(parent, T_parent, o, facets, hole_specs)
+            self._objects[o.name] = SimObject(o.name, o, -1, [], False, state="fixed")
+            if on[o.name]:
+                self._sensor_parts.append(o.name)
+        # The plate carries the cell model's masses (its geoms weigh nothing), so
+        # the sensor reads the fixture's true weight before RB.
+        masses = [(cell.objects[n].mass_kg, (T_S_inv @ cell.object_in_base(n))[:3, 3] * MM) for n in self._sensor_parts]
+        total = sum(w for w, _ in masses)
+        if total > 0:
+            plate.explicitinertial = True
+            plate.mass = total
+            plate.ipos = list(sum(w * p for w, p in masses) / total)
+            plate.inertia = [total * 1e-3] * 3
         return hole_specs
 
-    def _build_static_object(self, spec, o, T_obj_mm, facets, hole_specs) -> list[str]:
-        """Static geoms of a fixed object; holes in its top face are cut out."""
+    def _build_static_object(self, parent, T_parent_mm, o, facets, hole_specs) -> None:
+        """Geoms of a fixed object in `parent` (whose frame is T_parent in {B});
+        holes in its top face are cut out."""
         kw = self._static_kw(o.friction)
-        names = []
         half = np.array(o.size_mm, float) / 2
-        rgba = [0.55, 0.6, 0.7, 1] if o.sides and any(s.kind == "hole" for s in o.sides.values()) else [0.45, 0.35, 0.25, 1]
-        holes = []                                        # (side, index, centre_xy_obj_mm, HoleGeometry)
+        has_holes = any(s.kind == "hole" for s in o.sides.values())
+        rgba = [0.55, 0.6, 0.7, 1] if has_holes else [0.45, 0.35, 0.25, 1]
+        holes = []                                        # (side, index, centre_xy_obj_mm, HoleGeometry, T_side)
         for s in o.sides.values():
             if s.kind != "hole" or (self._cut is not None and s.name not in self._cut):
                 continue
@@ -296,42 +320,37 @@ class SimCell:
             if not on_top:
                 raise SimError(f"{s.name}: the simulation cuts holes only in the top face of a box")
             R, c = s.diameter_mm / 2, s.chamfer_mm
-            offsets = s.pattern_mm or ((0.0, 0.0),)
-            for k, (px, py) in enumerate(offsets):
+            for k, (px, py) in enumerate(s.pattern_mm or ((0.0, 0.0),)):
                 centre = T_side @ np.array([px, py, 0.0, 1.0])
                 hg = hole_mod.HoleGeometry(R * MM, s.depth_mm * MM, c * MM,
                                            hole_mod.square_half_side(R * MM, c * MM))
                 holes.append((s.name, k, centre[:2], hg, T_side @ G.translate(px, py, 0)))
-        T_obj = _to_m(T_obj_mm)
+        T_obj = _to_m(G.inverse(T_parent_mm) @ self.cell.object_in_base(o.name))   # in the parent
         if not holes:
             if o.shape == "box":
-                g = spec.worldbody.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                                            size=list(half * MM), rgba=rgba, **_pose_kw(T_obj), **kw)
+                parent.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                size=list(half * MM), rgba=rgba, **_pose_kw(T_obj), **kw)
             else:
-                g = spec.worldbody.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                            size=[o.diameter_mm / 2 * MM, o.length_mm / 2 * MM],
-                                            rgba=rgba, **_pose_kw(T_obj), **kw)
-            return [g.name]
+                parent.add_geom(name=f"fixed_{o.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                size=[o.diameter_mm / 2 * MM, o.length_mm / 2 * MM],
+                                rgba=rgba, **_pose_kw(T_obj), **kw)
+            return
         squares = [(cx, cy, hg.outer / MM) for _, _, (cx, cy), hg, _ in holes]
         for i, (cx, cy, hx, hy) in enumerate(tile_rectangle(half[0], half[1], squares)):
-            T = T_obj @ _to_m(G.translate(cx, cy, 0))
-            g = spec.worldbody.add_geom(name=f"fixed_{o.name}_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                                        size=[hx * MM, hy * MM, half[2] * MM], rgba=rgba,
-                                        **_pose_kw(T), **kw)
-            names.append(g.name)
+            parent.add_geom(name=f"fixed_{o.name}_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                            size=[hx * MM, hy * MM, half[2] * MM], rgba=rgba,
+                            **_pose_kw(T_obj @ _to_m(G.translate(cx, cy, 0))), **kw)
+        T_world = _to_m(T_parent_mm)
         for side, k, _, hg, T_side in holes:
-            T_H = T_obj @ _to_m(T_side)                   # {H} in world (m)
+            T_H = T_obj @ _to_m(T_side)                   # {H} in the parent (m)
             # The fixed material of the hole's square (corners, floor) ...
-            for g in hole_mod.add_hole_corners(spec.worldbody, T_H, hg, o.size_mm[2] * MM,
-                                               f"{side}_{k}", kw):
+            for g in hole_mod.add_hole_corners(parent, T_H, hg, o.size_mm[2] * MM, f"{side}_{k}", kw):
                 g.rgba = rgba
-                names.append(g.name)
-            # ... and the rings that turn to face the peg.
-            ring = spec.worldbody.add_body(name=f"hole_{side}_{k}", mocap=True, **_pose_kw(T_H))
+            # ... and the rings, a body of their own that turns to face the peg.
+            ring = parent.add_body(name=f"hole_{side}_{k}", **_pose_kw(T_H))
             for g in hole_mod.add_hole_rings(ring, hg, facets, f"{side}_{k}", kw):
                 g.rgba = [0.6, 0.65, 0.75, 1]
-            hole_specs.append((side, k, hg, T_H))
-        return names
+            hole_specs.append((side, k, hg, T_world @ T_H, T_H))
 
     def _build_conveyor(self, spec) -> None:
         """The belt's top is the plane z = 0 of {C}; parts arrive along −x_C."""
@@ -415,22 +434,24 @@ class SimCell:
         self._t_goal = 0.0
         self.step_count = 0
         for h in self._holes:
-            d.mocap_pos[h.mocap] = h.T[:3, 3]
-            d.mocap_quat[h.mocap] = _quat(h.T[:3, :3])
+            m.body_quat[h.body] = h.quat_rel
         mujoco.mj_forward(m, d)
         self._turn_holes()
         mujoco.mj_forward(m, d)
+        self._acc[:] = 0.0
+        self._nacc = 0
         self.sensor.next_sample_s = 0.0
-        self.sensor.sample(self._sensor_load(), d.time)
+        self.sensor.sample(-self._fs6_now(), d.time)
         self.sensor.reset_bias()
 
     def _assembled_pose_m(self, obj) -> np.ndarray:
         """A part assembled in a hole sits on the hole's floor. (The cell model
         puts its end in the entrance plane; here it is pushed home.)"""
+        # the cell model seats it (on the hole's floor unless its location gives a depth);
+        # 10 µm short of the floor so that it starts without contact
         host = self.cell.sides[obj.location.assembled_in]
-        T = self.cell.object_in_base(obj.name) @ G.translate(0, 0, 0)
         axis = self.cell.side_in_base(host.name)[:3, 2]
-        T = G.translate(*(-axis * (host.depth_mm - 0.01))) @ T
+        T = G.translate(*(axis * 0.01)) @ self.cell.object_in_base(obj.name)
         return _to_m(T)
 
     def _park(self, so: SimObject) -> None:
@@ -471,17 +492,25 @@ class SimCell:
         return float(self.model.opt.timestep)
 
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps; the sensor reads and the holes turn on schedule."""
+        """Advance n physics steps; the sensor reads and the holes turn on schedule.
+
+        The FS6-120A's reading is the mean load over its sample period, not
+        the load at one instant: a sliding contact in MuJoCo's soft model
+        chatters at a few hundred Hz (the convex model pushes sliding bodies
+        apart at about μ·v), and the mean is what the momentum balance — and
+        a strain gauge behind its filter — gives."""
         m, d = self.model, self.data
-        left = int(n)
-        while left > 0:
-            to_event = math.ceil((self.sensor.next_sample_s - d.time) / m.opt.timestep - 1e-6)
-            k = max(1, min(left, to_event))
-            mujoco.mj_step(m, d, k)
-            self.step_count += k
-            left -= k
-            if self.sensor.due(d.time):
+        sd, lo, hi = d.sensordata, self._fs6_span[0], self._fs6_span[1]
+        acc = self._acc
+        due = self.sensor.next_sample_s - 1e-12
+        for _ in range(int(n)):
+            mujoco.mj_step(m, d)
+            acc += sd[lo:hi]
+            self._nacc += 1
+            if d.time >= due:
                 self._events()
+                due = self.sensor.next_sample_s - 1e-12
+        self.step_count += int(n)
 
     def advance(self, seconds: float) -> None:
         """Advance by `seconds` of simulated time (whole steps, no drift)."""
@@ -493,12 +522,18 @@ class SimCell:
             self.step(n)
 
     def _events(self) -> None:
-        """At each sensor period: turn the hole rings to their probes, read the sensor."""
-        self._turn_holes()
+        """At each sensor period: read the sensor (the period's mean load), then
+        turn the hole rings to their probes for the next one."""
         if self.sensor.due(self.data.time):
-            # mj_step leaves contacts and forces of the state it started from,
-            # which is what the gauges felt during that step.
-            self.sensor.sample(self._sensor_load(), self.data.time)
+            mean = self._acc / max(1, self._nacc) if self._nacc else self._fs6_now()
+            self.sensor.sample(-mean, self.data.time)    # MuJoCo gives the plate's support; the load is its opposite
+            self._acc[:] = 0.0
+            self._nacc = 0
+        self._turn_holes()
+
+    def _fs6_now(self) -> np.ndarray:
+        """MuJoCo's force and torque sensors at {S} (the support of the plate), now."""
+        return self.data.sensordata[self._fs6_span[0]:self._fs6_span[1]].copy()
 
     def _turn_holes(self) -> None:
         """Turn each hole's rings to face the part end probing it (hole.py), and
@@ -538,7 +573,7 @@ class SimCell:
                     # the end at or nearest the entrance (not the far end of the same part)
                     i = idx[np.argmin(lateral[idx] + np.maximum(rel[idx, 2], 0.0))]
                     if lateral[i] > 1e-9:
-                        d.mocap_quat[h.mocap] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
+                        self.model.body_quat[h.body] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
                     if rel[i, 2] < -h.geometry.chamfer - 0.5 * MM:
                         # the end is down the bore; is any other part about the mouth?
                         crel = (centres - hp["o"][k]) @ hp["R"][k]
@@ -704,8 +739,12 @@ class SimCell:
 
     # ------------------------------------------------------------ sensing
     def _sensor_load(self) -> np.ndarray:
-        """The true wrench the sensor-mounted parts put on the FS6-120A, in {S}
-        about its origin: their weight plus every contact force on them."""
+        """The true wrench the plate puts on the FS6-120A now, in {S} about its origin."""
+        return -self._fs6_now()
+
+    def contact_load(self) -> np.ndarray:
+        """The same load summed by hand: the sensor-mounted parts' weight plus
+        every contact force on them (a check on MuJoCo's sensor; slow)."""
         m, d = self.model, self.data
         n = d.ncon
         if not n:

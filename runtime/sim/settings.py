@@ -16,7 +16,7 @@ from __future__ import annotations
 
 TIMESTEP_S = 0.0005
 SOLREF = (0.002, 1.0)                       # contact time constant (s), damping ratio
-SOLIMP = (0.95, 0.99, 0.0001, 0.5, 2.0)     # d0, dwidth, width (m), midpoint, power
+SOLIMP = (0.95, 0.995, 5e-6, 0.5, 1.0)      # d rises 0.95 -> 0.995 over the first 5 µm
 # Welds (the grasp) and joint limits (the backlash stops) are as stiff as contacts.
 EQ_SOLREF = (0.002, 1.0)
 EQ_SOLIMP = (0.95, 0.99, 0.0001, 0.5, 2.0)
