@@ -516,7 +516,10 @@ class SimCell:
         """Advance by `seconds` of simulated time (whole steps, no drift)."""
         if seconds < 0:
             raise ValueError("cannot advance by a negative time")
-        self._t_goal = max(self._t_goal, self.time) + seconds
+        # Keep the goal on its own clock (so 240 cycles of 1/240 s are 1 s),
+        # unless the sim was stepped on by other means since.
+        base = self._t_goal if abs(self.time - self._t_goal) < self.timestep else self.time
+        self._t_goal = base + seconds
         n = int(round((self._t_goal - self.time) / self.timestep))
         if n > 0:
             self.step(n)
