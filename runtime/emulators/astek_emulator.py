@@ -6,6 +6,9 @@ plus Gaussian noise of `noise_counts` counts (a real gauge is never quiet;
 0 by default, so tests get exact values), quantized to 0.1 N / 0.002 N·m and
 saturated at full scale. While output is enabled it sends one record per
 sample, at most 240 Hz and otherwise as fast as the line takes them.
+The low-pass filter is a first-order one at the CP passband, advanced at each
+sample (and at RB); across a pause in the output it assumes the load held
+still, since nobody sampled the world meanwhile.
 """
 from __future__ import annotations
 
