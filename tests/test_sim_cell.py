@@ -4,7 +4,7 @@ import pytest
 
 from runtime import geometry as G
 from runtime.sim import SimCell, SimError, scenes
-from runtime.sim.cell import MM, SCATTER_MM, _to_m
+from runtime.sim.cell import SCATTER_MM, _to_m
 
 import mujoco  # noqa: E402  (after runtime.sim, which guards MUJOCO_GL)
 

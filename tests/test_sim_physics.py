@@ -74,8 +74,8 @@ def test_peg_resting_on_the_block_reads_its_weight(sim, thesis_cell):
 def test_radial_clearance_is_the_parts_clearance_in_every_direction(sim, thesis_cell):
     """A peg standing on the hole's floor, pushed sideways with 5 N, stops
     where its side meets the bore: (D − d)/2 = 16.5 µm off the axis plus the
-    contact's own sink, the same in every direction (the facets turn to meet
-    it; a fixed 48-gon would give up to 43 µm between facet centres)."""
+    contact's own sink, the same in every direction, also between facets (16
+    facets may add 1.9 % of the clearance, 0.3 µm)."""
     T_H = thesis_cell.side_in_base(HOLE)
     depth = thesis_cell.sides[HOLE].depth_mm
     so = sim._objects[PEG]

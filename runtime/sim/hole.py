@@ -1,21 +1,29 @@
 """A round hole with a 45° chamfer, made of boxes that MuJoCo collides exactly.
 
-MuJoCo has no concave primitive, so the bore is a ring of flat facets (boxes
+MuJoCo has no concave primitive, so the bore is a ring of N flat facets (boxes
 whose inner faces are tangent to the bore circle), the chamfer a ring of boxes
 tilted 45° with their inner faces tangent to the chamfer cone, and the top face
-round the chamfer a ring of flat boxes. A polygon of N facets is wider than the
-circle between the facet centres: R·(1/cos(π/N) − 1), which is 27 µm at N = 48
-for this hole, more than the 16.5 µm clearance of C = 0.001. So the rings do
-not stand still: the ideal hole is round, hence any turn of it about its axis
-is the same hole, and the rings are turned (a mocap body, so the turn carries
-no velocity and drags nothing) to put a facet centre where the probing peg is.
-Then a facet is never more than π/N off the contact direction and the gap is
-wrong by at most clearance·(1/cos(π/N) − 1) — 0.3 µm for N = 16 — while a
-fixed ring would need about 150 facets for the same (and cost 10× more).
+round the chamfer a ring of flat boxes.
+
+How far is a ring of facets from the round hole? A round peg touches a facet
+near the facet's centre, and the nearest facet normal is never more than π/N
+off the peg's offset direction, so the peg meets the wall at most
+gap·(1/cos(π/N) − 1) later than in a round hole, where gap is the radial gap
+at that height: in the bore 16.5 µm · 1.9 % = 0.3 µm for N = 16 (C = 0.001),
+but at the top of a 1 mm chamfer 1.0165 mm · 1.9 % = 20 µm, and the creases
+between chamfer facets push a peg sideways. So the rings do not stand still:
+the ideal hole is round, any turn of it about its axis is the same hole, and
+the rings are turned (their body's pose in its parent is changed between
+steps, so the turn carries no velocity and drags nothing) to put a facet
+centre where the probing peg end is. The chamfer is then exact where the peg
+meets it, with 16 facets instead of the ~50 a fixed ring would need for 2 µm.
 
 Where the chamfer meets the bore and the top, the boxes' ends are buried in the
 neighbouring ring, so no box edge stands out for the peg to catch on; the only
 edges the peg meets are the two circular edges of the chamfer (135° corners).
+The rings fill a circle; four fixed corner boxes and a floor fill the rest of
+the hole's square in the block (add_hole_corners), their faces buried behind
+the rings.
 
 All lengths here are metres (MuJoCo's units); the hole frame {H} has its origin
 on the axis in the entrance plane (the top face) and z out of the hole.

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from runtime import geometry as G
-from runtime.sim.cell import MM, SimCell, SimError, _to_m
+from runtime.sim.cell import SimCell, SimError, _to_m
 from runtime.sim.mating_io import SimMatingIO
 
 

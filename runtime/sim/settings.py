@@ -1,13 +1,20 @@
 """Physics settings of the simulated cell, in one place.
 
-The numbers were measured on this cell (see tests/test_sim_physics.py and the
-`python -m runtime.sim.bench` figures); the reasons:
+The numbers were measured on this cell (tests/test_sim_physics.py and
+`python -m runtime.sim.bench`); the reasons:
 
 * A C = 0.001 fit leaves 16.5 µm of radial clearance (D = 25.460, d = 25.427).
   MuJoCo's default contacts (solref 0.02, solimp 0.9 0.95 0.001) sink tens of
-  µm, more than the clearance, so the fit would not really be simulated. A
-  stiff, nearly hard contact (time constant 4 timesteps, impedance 0.95..0.99
-  reached within 0.1 mm) keeps sliding penetration at a few µm.
+  µm, more than the clearance, so the fit would not really be simulated.
+* Contact time constant 4 timesteps (0.002 s at 0.5 ms). The impedance rises
+  from 0.95 at first touch to 0.995 once 5 µm deep: DESIGN.md's 0.95..0.99 over
+  0.1 mm let an edge contact of the light peg sink 16 µm at 40 N; a flat 0.99
+  or more makes a part standing on a face chatter (the contact goes, the part
+  drops, the contact comes back); the ramp does neither. Measured: 1.8 µm at
+  5 N against the bore, 3.7 µm at most sliding with 8 N, 4.5 µm crossing the
+  chamfer at 29 N.
+* 0.5 ms timestep: 1 ms doubles the sink and is not faster (the control loop's
+  Python costs as much as the physics).
 * Elliptic friction cones: pyramidal cones make the friction anisotropic,
   which matters for a round peg sliding in a round hole.
 * implicitfast integration keeps the stiff servo damping stable.
@@ -27,9 +34,9 @@ CCD_ITERATIONS = 50
 TORSION_RATIO = 0.01
 ROLLING_RATIO = 0.0001
 
-# Hole walls: facets per ring. The ring turns with the part probing it (see
-# hole.py), so the worst gap error is clearance · (1/cos(π/N) − 1):
-# 0.3 µm at N = 16 for the 16.5 µm clearance of C = 0.001.
+# Hole walls: facets per ring (hole.py). In the bore the worst gap error is
+# clearance · (1/cos(π/N) − 1): 0.3 µm at N = 16 for the 16.5 µm of C = 0.001;
+# the rings turn to face the peg, so the chamfer is exact where it is met.
 HOLE_FACETS = 16
 
 # Collision groups (contype/conaffinity bits).
