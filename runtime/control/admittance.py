@@ -1,0 +1,260 @@
+"""Admittance insertion with active tilt alignment, hole search and
+force-limited wedge relief - what a modern engineer would put in place of the
+thesis's threshold rules.
+
+Every cycle the servo target moves in proportion to the wrench error
+(velocity ∝ force error, a discrete admittance):
+
+* axial: track a small push F_d (0.6·Fz_th1): descend at up to the plan's
+  speed while the push is below F_d, back off when it is above;
+* lateral: move along the lateral force on the peg, driving Fx, Fy to zero -
+  the peg follows the chamfer and centres in the bore;
+* tilt: turn about the tip along the moment on the peg, driving Mx, My to
+  zero once the peg is in the bore - the active form of an RCC's compliance
+  centre at the tip, which is what keeps the tilt under Whitney's C/μ;
+* search: a peg that lands on the top face beside the chamfer stalls at depth
+  ~0 with its rim carrying the push; the moment then says where the rim
+  touches (M = r × F), so the hole is the other way: slide that way, light,
+  and fall back to a spiral if that finds nothing;
+* wedge relief: a stall inside the bore with the push at F_d means a
+  two-point wedge; back off a little with the push relieved so the compliance
+  can re-align, then go on.  Too many reliefs without progress: "wedge" (or
+  "jam" when the lateral force stays up).
+
+Gains from the geometry and the stiffness (explained once, used below):
+the arm meets the hole at 15-100 N/mm (a soft geared arm; a stiff one at the
+top of that range).  A per-cycle admittance step g·ΔF against a stiffness k
+changes the force by g·k·ΔF, so g·k must stay below 1 for a monotone, stable
+loop; with g = 0.5/k_max the loop gain is 0.5 on the stiffest arm and the
+force settles in a few cycles, slower on softer arms.  The radial clearance
+(D - d)/2 = 16.5 µm is far smaller than a cycle's step, so in the bore the
+lateral loop only unloads the walls; the chamfer (1 mm) is what it has to
+cross, at a few mm/s.  Whitney's two-point contact comes at l = (D - d)/θ
+(1.9 mm for 1°), so a 1° tilt must be aligned within about 2 mm of
+engagement: the descent slows while the moment is large (speed / (1 +
+|M|/M_ref)) so the tilt loop (up to 5 °/s) keeps ahead.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .io import MatingIO
+from .params import check_params, geometry
+from .result import MatingResult, PhaseHook
+from .supervisor import Abort, Supervisor
+
+
+@dataclass(frozen=True)
+class AdmittanceGains:
+    k_axial_max_n_mm: float = 50.0      # stiffest arm expected along z
+    k_lateral_max_n_mm: float = 100.0   # ... sideways
+    k_tilt_max_nm_deg: float = 2.0      # ... in tilt at the tip
+    loop_gain: float = 0.5              # g·k on the stiffest arm
+    push_ratio: float = 0.75            # F_d = push_ratio · Fz_th1
+    contact_n: float = 1.0              # first contact
+    lateral_speed_mm_s: float = 5.0
+    tilt_speed_deg_s: float = 5.0
+    back_speed_mm_s: float = 5.0        # fastest retreat when pushed too hard
+    force_deadband_n: float = 0.2       # 2 sensor counts
+    moment_deadband_nm: float = 0.004   # 2 sensor counts
+    moment_ref_nm: float = 0.03         # descent halves at this moment
+    max_tilt_deg: float = 2.5           # alignment never turns the peg further than this
+    stall_s: float = 0.3                # no progress this long at full push: stalled
+    stall_mm: float = 0.05
+    relief_mm: float = 0.3
+    max_reliefs: int = 12
+    face_depth_mm: float = 0.4          # a stall shallower than this is on the top face
+                                        # (the cell's chamfers are 0.5-1 mm deep)
+    search_force_ratio: float = 0.4     # push while searching, of F_d
+    search_speed_mm_s: float = 4.0
+    search_pitch_mm: float = 0.5        # spiral pitch: under the chamfer width
+    search_radius_mm: float = 3.0       # beyond this the hole is lost
+    search_block_n: float = 3.0         # a lateral force this big blocks a search leg
+
+
+class AdmittanceInsert:
+    name = "admittance"
+
+    def __init__(self, gains: AdmittanceGains = AdmittanceGains()):
+        self.g = gains
+
+    def run(self, io: MatingIO, params, hook: Optional[PhaseHook] = None) -> MatingResult:
+        check_params(params)
+        sup = Supervisor(io, params, hook)
+        return sup.run(lambda: _Run(sup, params, self.g).insert())
+
+
+class _Run:
+    """One insertion's state."""
+
+    def __init__(self, sup: Supervisor, p, g: AdmittanceGains):
+        self.sup, self.p, self.g = sup, p, g
+        dt = sup.dt
+        self.dt = dt
+        self.f_d = g.push_ratio * p.fz_th1_n
+        self.gz = g.loop_gain / g.k_axial_max_n_mm          # mm per N per cycle
+        self.gxy = g.loop_gain / g.k_lateral_max_n_mm
+        self.grot = g.loop_gain / g.k_tilt_max_nm_deg        # deg per N·m per cycle
+        self.v = p.speed_mm_s
+        self.tilt = np.zeros(2)                               # alignment so far (deg)
+        self.r = geometry(p, "peg_d_mm") / 2
+        # Deeper than this the rim is past the chamfer even with the peg tilted.
+        self.entrance_mm = geometry(p, "chamfer_mm") + self.r * math.sin(math.radians(g.max_tilt_deg))
+        self.reliefs = 0
+        self.best_depth = -math.inf
+        self.relief_depth = -math.inf
+        self.history: deque = deque(maxlen=max(2, int(round(g.stall_s / dt))))
+
+    # -- the main loop ------------------------------------------------------
+    def insert(self) -> str:
+        sup, p, g = self.sup, self.p, self.g
+        sup.set_phase("approach")
+        while True:
+            w = sup.read()
+            depth = sup.depth()
+            if depth >= p.depth_mm - 1e-6:
+                return f"depth {depth:.2f} mm reached"
+            push = -w[2]
+            if sup.phase == "approach":
+                if push < g.contact_n:
+                    sup.move(dz=-min(self.v * self.dt, p.depth_mm - depth))
+                    continue
+                sup.set_phase("compliant_insertion")
+            self.best_depth = max(self.best_depth, depth)
+            self.history.append((depth, push))
+            stalled = self._stalled()
+            if stalled and depth < g.face_depth_mm:
+                self._search(w)
+                self.history.clear()
+                continue
+            if stalled:
+                self._relieve(w)
+                self.history.clear()
+                continue
+            self._comply(w, depth, self.f_d)
+
+    # -- one admittance cycle -------------------------------------------------
+    def _comply(self, w: np.ndarray, depth: float, f_d: float, tilt: bool = True) -> None:
+        g, dt = self.g, self.dt
+        push = -w[2]
+        m = float(np.hypot(w[3], w[4]))
+        v_down = self.v / (1.0 + m / g.moment_ref_nm)
+        dz = -float(np.clip(self.gz * (f_d - push), -g.back_speed_mm_s * dt, v_down * dt))
+        dz = max(dz, -(self.p.depth_mm - depth))
+        f = -w[:2]                                   # lateral force on the peg
+        f = np.where(np.abs(f) > g.force_deadband_n, f, 0.0)
+        dxy = np.clip(self.gxy * f, -g.lateral_speed_mm_s * dt, g.lateral_speed_mm_s * dt)
+        drot = np.zeros(2)
+        if tilt:
+            mo = self._alignment_moment(w, depth)
+            mo = np.where(np.abs(mo) > g.moment_deadband_nm, mo, 0.0)
+            drot = np.clip(self.grot * mo, -g.tilt_speed_deg_s * dt, g.tilt_speed_deg_s * dt)
+            drot = np.clip(self.tilt + drot, -g.max_tilt_deg, g.max_tilt_deg) - self.tilt
+            self.tilt += drot
+        self.sup.move(dxy[0], dxy[1], dz, drot[0], drot[1])
+
+    def _alignment_moment(self, w: np.ndarray, depth: float) -> np.ndarray:
+        """The moment on the peg that says how to turn it (N·m, about x, y).
+
+        In the bore: the moment about the tip.  At the entrance the push is
+        carried by the rim, at a lever r from the tip; that moment says where
+        the rim touches, not how the peg is tilted (complying with it would
+        tip the peg further over).  There the moment is taken about the rim
+        contact, which leaves only what the peg's other side - against the
+        bore's edge - adds: the true alignment moment.  The rim touches where
+        the moment about the tip points to: u = (-My, Mx)/|M| (on the peg)."""
+        mo = -w[3:5]
+        if depth >= self.entrance_mm:
+            return mo
+        m = float(np.hypot(*mo))
+        if m < 1e-9:
+            return mo
+        u = np.array([-mo[1], mo[0], 0.0]) / m
+        f_peg = -w[:3]
+        # M_rim = M_tip - (r u) x F  (lever in mm, hence 1e-3 to N·m)
+        return mo - 1e-3 * np.cross(self.r * u, f_peg)[:2]
+
+    # -- stalls -----------------------------------------------------------------
+    def _stalled(self) -> bool:
+        h = self.history
+        if len(h) < h.maxlen:
+            return False
+        progress = h[-1][0] - h[0][0]
+        pushing = min(ph for _, ph in h) >= 0.8 * self.f_d
+        return pushing and progress < self.g.stall_mm
+
+    def _lever_mm(self, w: np.ndarray) -> float:
+        """Lever of the push about the tip (|M| / Fz), mm."""
+        push = -w[2]
+        return 1000.0 * float(np.hypot(w[3], w[4])) / push if push > 0.1 else 0.0
+
+    def _relieve(self, w: np.ndarray) -> None:
+        """Back off a little, push relieved, compliance on; count it."""
+        sup, g = self.sup, self.g
+        if self.best_depth > self.relief_depth + 0.5:
+            self.reliefs = 0                         # progress since the last relief
+        self.relief_depth = self.best_depth
+        self.reliefs += 1
+        if self.reliefs > g.max_reliefs:
+            lateral = float(np.hypot(w[0], w[1]))
+            kind = "jam" if lateral >= max(self.p.fx_th_n, self.p.fy_th_n) else "wedge"
+            raise Abort(kind, f"stuck at {sup.depth():.2f} mm after {g.max_reliefs} reliefs "
+                        f"(|Fxy| = {lateral:.1f} N, Fz = {w[2]:.1f} N)")
+        sup.set_phase("wedge_recovery")
+        sup.count("wedge_recovery")
+        n = max(1, int(math.ceil(g.relief_mm / (g.back_speed_mm_s * self.dt))))
+        for _ in range(n):
+            w = sup.read()
+            self._comply(w, sup.depth(), 0.0)        # track zero push: compliance re-aligns
+            sup.move(dz=g.relief_mm / n)
+        sup.set_phase("compliant_insertion")
+
+    def _search(self, w: np.ndarray) -> None:
+        """The rim sits on the top face: slide towards the hole, then spiral."""
+        sup, g = self.sup, self.g
+        sup.set_phase("search")
+        sup.count("search")
+        self._search_start = sup.depth()
+        self._here = np.zeros(2)
+        # M = r × F with F = (0, 0, push) up on the peg: the rim touches at
+        # u = (-My, Mx)/|M| of the moment on the peg, so the hole lies at -u.
+        mo = -w[3:5]
+        u = np.array([-mo[1], mo[0]])
+        u = u / max(float(np.linalg.norm(u)), 1e-12)
+        if self._go_to(-u * g.search_radius_mm) or self._go_to(np.zeros(2)):
+            return
+        theta, r = 0.0, 0.0
+        step = g.search_speed_mm_s * self.dt
+        while r < g.search_radius_mm:
+            r = g.search_pitch_mm * theta / (2 * math.pi)
+            if self._go_to(np.array([r * math.cos(theta), r * math.sin(theta)])):
+                return
+            theta += step / max(r, g.search_pitch_mm / 4)
+        raise Abort("lost_hole", f"no hole within {g.search_radius_mm:g} mm of the landing point")
+
+    def _go_to(self, target: np.ndarray) -> bool:
+        """Slide to `target` (relative to where the search began) with a light
+        push; True as soon as the tip drops (into the chamfer)."""
+        sup, g, dt = self.sup, self.g, self.dt
+        f_search = g.search_force_ratio * self.f_d
+        step = g.search_speed_mm_s * dt
+        while True:
+            w = sup.read()
+            depth = sup.depth()
+            if depth > self._search_start + 0.2 or depth >= self.p.depth_mm:
+                sup.set_phase("compliant_insertion")
+                return True
+            d = target - self._here
+            dist = float(np.linalg.norm(d))
+            if dist < 1e-9 or float(np.hypot(w[0], w[1])) > g.search_block_n:
+                return False                         # there, or blocked by a wall
+            if dist > step:
+                d = d * (step / dist)
+            self._here = self._here + d
+            dz = -float(np.clip(self.gz * (f_search + w[2]), -g.back_speed_mm_s * dt, self.v * dt))
+            sup.move(d[0], d[1], dz)
