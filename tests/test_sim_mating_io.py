@@ -83,3 +83,15 @@ def test_step_quantised_moves_whole_motor_steps(thesis_cell):
     io.move(0, 0, -0.3)
     steps = sim.robot.steps_exact(sim.joint_targets_deg())
     assert np.allclose(steps, np.round(steps), atol=1e-6)
+
+
+def test_grasp_errors_tilt_and_shift_the_peg_unknown_to_the_robot(thesis_cell):
+    sim = SimCell.from_cell(thesis_cell, seed=7, objects=["PEG3"], holes=[HOLE])
+    io = scenes.peg_over_hole(sim, "PEG3_SIDE1", HOLE, height_mm=5.0,
+                              grasp_error_mm=(0.3, 0.0, 0.0), grasp_tilt_deg=(0.5, 0.0))
+    tip = true_tip(io)
+    believed = io.tip_in_hole()
+    assert np.linalg.norm(tip[:2, 3] - believed[:2, 3]) == pytest.approx(0.3, abs=0.02)
+    axis = -tip[:3, 2]
+    assert math.degrees(math.acos(axis[2])) == pytest.approx(0.5, abs=0.02)
+    assert io.depth_mm() == pytest.approx(-5.0, abs=0.01)

@@ -9,7 +9,8 @@ Measures, on one core:
               deepest penetration
   speed       steps/s and real-time factor of a 20 mm insertion in contact,
               reduced scene and whole cell, straight push and the thesis
-              strategy (runtime.control.thesis) when it is there
+              strategy (runtime.control.thesis) when it is there; per CPU
+              second of this process, so a busy machine does not skew it
 """
 from __future__ import annotations
 
@@ -111,12 +112,15 @@ def insert(cell) -> list[str]:
     return out
 
 
-def _timed(fn, sim) -> tuple[float, float, float]:
-    s0, t0, w0 = sim.step_count, sim.time, time.perf_counter()
+def _timed(fn, sim) -> tuple[float, float, float, float]:
+    """steps/s and real-time factor per CPU second of this process (what one
+    core gives it; the machine may be shared), simulated s, wall-clock factor."""
+    s0, t0, c0, w0 = sim.step_count, sim.time, time.process_time(), time.perf_counter()
     fn()
+    cpu = time.process_time() - c0
     wall = time.perf_counter() - w0
     steps = sim.step_count - s0
-    return steps / wall, (sim.time - t0) / wall, sim.time - t0
+    return steps / cpu, (sim.time - t0) / cpu, sim.time - t0, (sim.time - t0) / wall
 
 
 def speed(cell) -> list[str]:
@@ -131,17 +135,18 @@ def speed(cell) -> list[str]:
         for off in (0.0, 0.3):
             sim = make(cell)
             io = scenes.peg_over_hole(sim, PEG, HOLE, height_mm=1.0, offset_mm=(off, 0.0))
-            sps, rtf, simt = _timed(lambda: scenes.insert_straight(io, 20.0, 10.0), sim)
-            out.append(f"  {label}, straight push, offset {off} mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time ({simt:.2f} s simulated)")
+            sps, rtf, simt, wall_rtf = _timed(lambda: scenes.insert_straight(io, 20.0, 10.0), sim)
+            out.append(f"  {label}, straight push, offset {off} mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time "
+                       f"per CPU second ({simt:.2f} s simulated; wall clock {wall_rtf:.1f}×)")
         if ThesisInsert is not None:
             sim = make(cell)
             io = scenes.peg_over_hole(sim, PEG, HOLE, height_mm=1.0, offset_mm=(0.3, 0.2))
             result = {}
-            sps, rtf, simt = _timed(lambda: result.setdefault("r", ThesisInsert().run(
+            sps, rtf, simt, wall_rtf = _timed(lambda: result.setdefault("r", ThesisInsert().run(
                 io, InsertParams(obj="PEG3", peg_side=PEG, hole_side=HOLE))), sim)
             r = result["r"]
             out.append(f"  {label}, thesis strategy, offset (0.3, 0.2) mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time "
-                       f"({simt:.2f} s simulated; {getattr(r, 'outcome', getattr(r, 'status', r))!s:.60})")
+                       f"per CPU second ({simt:.2f} s simulated; wall clock {wall_rtf:.1f}×; ok={getattr(r, 'ok', '?')})")
     return out
 
 

@@ -17,13 +17,18 @@ from runtime.sim.mating_io import SimMatingIO
 
 def peg_over_hole(sim: SimCell, peg: str, hole_side: str, *, height_mm: float = 1.0,
                   offset_mm=(0.0, 0.0), tilt_deg=(0.0, 0.0), grasp_error_mm=(0.0, 0.0, 0.0),
-                  settle_s: float = 0.05, **io_kw) -> SimMatingIO:
+                  grasp_tilt_deg=(0.0, 0.0), settle_s: float = 0.05, **io_kw) -> SimMatingIO:
     """Hold `peg` (end side or part name) with its tip `height_mm` above
     `hole_side`, `offset_mm` (x, y in {H}) off the axis and tilted by
     `tilt_deg` (about {H} x, y); return the SimMatingIO for the trial.
 
-    `grasp_error_mm` shifts the part in the gripper (in {W}): the robot does
-    not know about it, as after a grasp at a slightly wrong vision pose."""
+    The arm has five joints: at BLOCKS_SIDE4 a tilt about x of {H} would take
+    the hand out of the arm's vertical plane, so only the tilt about y is
+    made (see SimMatingIO.unreachable_deg). `grasp_error_mm` shifts the part
+    in the gripper (in {W}) and `grasp_tilt_deg` turns it about the x, y axes
+    of its end frame {P} (through the tip): the robot does not know about
+    either, as after a grasp at a slightly wrong vision pose; they give an
+    error in any direction."""
     side = sim._end_side(peg)
     obj = sim.cell.sides[side].obj
     so = sim._object(obj)
@@ -41,7 +46,9 @@ def peg_over_hole(sim: SimCell, peg: str, hole_side: str, *, height_mm: float = 
         d.qpos[m.joint(j).qposadr[0]] = 0.0
     sim.command_joints_deg(q)
     T_W = np.asarray(sim.robot.fk(q).matrix)
-    T_obj = T_W @ G.translate(*grasp_error_mm) @ io.T_P_W @ G.inverse(sim.cell.sides[side].pose.matrix())
+    tilt_in_grip = G.transform(rotation=G.rot_x(grasp_tilt_deg[0]) @ G.rot_y(grasp_tilt_deg[1]))
+    T_obj = (T_W @ G.translate(*grasp_error_mm) @ io.T_P_W @ tilt_in_grip
+             @ G.inverse(sim.cell.sides[side].pose.matrix()))
     sim._place(so, _to_m(T_obj))
     mujoco.mj_forward(m, d)
     if not sim.grasp(obj):
