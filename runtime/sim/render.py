@@ -67,6 +67,18 @@ def _context_class():
     raise RenderUnavailable(f"no offscreen OpenGL: {why}")
 
 
+def _hole_entrances(sim) -> np.ndarray:
+    """Entrance points (mm, in {B}) of every hole of the fixed objects, patterns included."""
+    pts = []
+    for s in sim.cell.sides.values():
+        if s.kind != "hole" or sim.cell.objects[s.obj].location.kind != "fixed":
+            continue
+        T = sim.side_pose(s.name)
+        for px, py in (s.pattern_mm or ((0.0, 0.0),)):
+            pts.append((T @ np.array([px, py, 0.0, 1.0]))[:3])
+    return np.array(pts, float).reshape(-1, 3)
+
+
 def _see_through_geoms(sim) -> np.ndarray:
     """Ids of the geoms of objects that have holes (the block): drawn translucent."""
     cell = sim.cell
@@ -81,7 +93,7 @@ class Recorder:
     """Frames of a SimCell, taken every 1/fps s of cell time when capture() is called."""
 
     def __init__(self, sim, width: int = 320, height: int = 240, fps: float = 10.0, max_frames: int = 240,
-                 distance_m: float = 0.30, elevation_deg: float = -22.0, see_through: float = 0.35,
+                 distance_m: float = 0.24, elevation_deg: float = -20.0, see_through: float = 0.5,
                  labels: bool = True):
         self.sim = sim
         self.width, self.height = int(width), int(height)
@@ -114,6 +126,8 @@ class Recorder:
         self._camera.distance = distance_m
         self._camera.elevation = elevation_deg
         self._alpha = see_through
+        self._holes = _hole_entrances(sim)
+        self.near_hole_mm = 40.0
         self._clear = set(_see_through_geoms(sim).tolist()) if see_through < 1 else set()
         # a closed context at exit, whatever the caller does: the GL finaliser raises at teardown
         atexit.register(_close_ref, weakref.ref(self))
@@ -124,14 +138,21 @@ class Recorder:
 
     # ------------------------------------------------------------ camera
     def _aim(self) -> None:
-        """Look at the part in the gripper (the wrist if none), from the side of the line
-        base→part, so the arm is not in front of the hole."""
+        """A camera standing still at the hole being mated: aimed just above the entrance of
+        the hole under the part in the gripper, so the peg is seen going in. Away from the
+        holes it follows the part (the wrist when the gripper is empty). It looks from the
+        side of the line base→part, so the arm is not in front of the hole."""
         sim, cam = self.sim, self._camera
         held = sim.held()
         if held:
             p = sim.object_pose(held)[:3, 3]
         else:
             p = sim.hand_pose()[:3, 3] - np.array([0.0, 0.0, 60.0])  # below the wrist, where a part would be
+        if len(self._holes):
+            gap = np.hypot(*(self._holes[:, :2] - p[:2]).T)
+            k = int(np.argmin(gap))
+            if gap[k] < self.near_hole_mm and -10.0 < p[2] - self._holes[k, 2] < 150.0:
+                p = self._holes[k] + np.array([0.0, 0.0, 12.0])
         cam.lookat[:] = p / 1000.0
         bearing = math.degrees(math.atan2(p[1], p[0]))
         cam.azimuth = bearing + 125.0        # the camera stands ahead and to the side of the part
