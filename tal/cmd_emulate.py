@@ -34,8 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="answer as fast as possible instead of at the line's pace")
     parser.add_argument("--fault", action="append", default=[], metavar="SPEC",
                         help="inject a fault, e.g. R:garble, M:delay:s=0.5, DATA:frozen:count=0 (repeatable)")
-    parser.add_argument("--world", choices=("kinematic",), default="kinematic",
-                        help="what the devices see: kinematic (step counters, zero wrench)")
+    from runtime.emulators.world import WORLDS
+    parser.add_argument("--world", choices=sorted(WORLDS), default="kinematic",
+                        help="what the devices see (kinematic: step counters, zero wrench)")
     parser.add_argument("--noise", type=float, default=0.5, metavar="COUNTS",
                         help="sensor noise, standard deviation in counts of 0.1 N / 0.002 N·m (default 0.5)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")

@@ -274,7 +274,7 @@ def test_noisy_sensor_is_not_called_stale(transport):
 def test_a_reader_that_falls_behind_gets_a_fresh_reading(cell, world):
     with _fs(cell) as fs:
         fs.read_wrench()
-        time.sleep(0.15)                      # ~36 records pile up
+        time.sleep(0.5)                       # ~120 records (5 KB) pile up: more than a pty holds
         world.set_wrench((0, 0, 3.3, 0, 0, 0))
         assert fs.read_wrench().fz == 3.3
 

@@ -39,7 +39,7 @@ LIMIT_CODE = {"FX": 1, "FY": 2, "FZ": 3, "MX": 4, "MY": 5, "MZ": 6}
 
 
 class AstekDriver:
-    """The FS6-120A force/torque sensor on one serial line."""
+    """The FS6-120A force/torque sensor on one serial line (use from one thread at a time)."""
 
     def __init__(self, url: str, baud: int = 9600, timeout_s: float = 1.0, *, retries: int = 3,
                  stale_repeats: int = 8, autobaud: bool = False):

@@ -34,6 +34,7 @@ class SerialLine:
         self.device = device
         self.poll_s = poll_s if poll_s is not None else min(0.02, self.timeout_s / 4)
         self._ser = None
+        self._socket = url.startswith("socket://")
         self._rx = bytearray()
 
     # ------------------------------------------------------------ lifecycle
@@ -154,19 +155,31 @@ class SerialLine:
     # buffer primitives for streamed data (the sensor's records)
 
     def pump(self, command: str | None = None) -> None:
-        """Move everything that has arrived into our buffer, without waiting."""
+        """Move what has arrived into our buffer, without waiting. Bounded: a
+        stream that keeps coming is left for the next call."""
         ser = self._port()
+        end = time.monotonic() + self.poll_s
         try:
-            while True:
+            while time.monotonic() < end:
                 n = ser.in_waiting
                 if not n:
                     return
-                chunk = ser.read(n)
+                chunk = self._read_nowait(ser) if self._socket else ser.read(n)
                 if not chunk:
                     return
                 self._rx += chunk
         except IO_ERRORS as exc:
             raise DeviceDisconnected(f"read failed: {exc}", device=self.device, command=command) from None
+
+    def _read_nowait(self, ser) -> bytes:
+        # a socket's in_waiting only says "readable"; with timeout 0 one read
+        # takes all that is there (changing a socket's timeout costs nothing,
+        # unlike a tty's, which is reconfigured)
+        ser.timeout = 0
+        try:
+            return ser.read(1 << 16)
+        finally:
+            ser.timeout = self.poll_s
 
     def wait_more(self, deadline: float, command: str | None = None) -> None:
         """Wait (at most one poll, never past the deadline) for more bytes."""

@@ -27,7 +27,7 @@ DEVICE = "SIR-1"
 
 
 class Sir1Driver:
-    """The SIR-1 arm controller on one serial line.
+    """The SIR-1 arm controller on one serial line (use from one thread at a time).
 
     Steps are tuples (B, S, E, P, R, G): base, shoulder, elbow, wrist pitch,
     wrist roll, gripper.
@@ -153,6 +153,9 @@ class Sir1Driver:
         bound = self._motion_bound(delta)
         try:
             self._ack("M", data, extra_s=bound)
+        except LimitExceeded as exc:     # refused by the controller: the arm did not move
+            exc.value = target
+            raise
         except (DeviceTimeout, ProtocolError) as exc:
             self._confirm_by_position(exc, "M", start, target, bound)
         self._stale_guard = raw if any(delta) else None

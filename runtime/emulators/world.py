@@ -24,6 +24,7 @@ implementations need not be thread-safe and always answer "now".
 """
 from __future__ import annotations
 
+import importlib
 import math
 import threading
 import time
@@ -142,11 +143,13 @@ class SharedWorld:
             self.world.close()
 
 
-WORLDS = {"kinematic": KinematicWorld}   # `tal emulate --world`; "sim" plugs in here later
+# `tal emulate --world NAME`: "module:Class", imported only when chosen, so a
+# MuJoCo world can be listed here without `tal emulate` importing MuJoCo.
+WORLDS = {"kinematic": "runtime.emulators.world:KinematicWorld"}
 
 
 def make_world(name: str, **kw) -> World:
-    try:
-        return WORLDS[name](**kw)
-    except KeyError:
-        raise ValueError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}") from None
+    if name not in WORLDS:
+        raise ValueError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}")
+    module, _, cls = WORLDS[name].partition(":")
+    return getattr(importlib.import_module(module), cls)(**kw)
