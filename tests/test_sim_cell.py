@@ -114,6 +114,7 @@ def test_support_standing_on_the_fixture_does_not_load_the_sensor(sim, thesis_ce
 
 def test_assembled_part_sits_on_its_hole_floor(thesis_cell):
     sim = SimCell.from_cell(thesis_cell, seed=0, objects=["LOCPIN1"], holes=["BLOCKS_SIDE9"])
+    assert sim.penetration_um() < 1.0                   # it starts free, not sunk into the floor
     sim.advance(0.3)
     depth = sim.peg_depth_mm("LOCPIN1", "BLOCKS_SIDE9")
     assert depth == pytest.approx(thesis_cell.sides["BLOCKS_SIDE9"].depth_mm, abs=0.02)

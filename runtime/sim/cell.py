@@ -270,7 +270,7 @@ class SimCell:
         on = {}
         for o in fixed:
             bottom_s = (T_S_inv @ cell.object_in_base(o.name))[2, 3] - o.height_mm / 2
-            on[o.name] = o.location.frame == "S" and bottom_s > -1e-6
+            on[o.name] = self._on_sensor_rule(o, bottom_s)
             if o.location.frame == "S" and not on[o.name]:
                 top_s = min(bottom_s + o.height_mm, 0.0)
                 sensor_bottom_s = top_s if sensor_bottom_s is None else max(sensor_bottom_s, top_s)
@@ -302,6 +302,13 @@ class SimCell:
             plate.ipos = list(sum(w * p for w, p in masses) / total)
             plate.inertia = [total * 1e-3] * 3
         return hole_specs
+
+    def _on_sensor_rule(self, o, bottom_s: float) -> bool:
+        """Does the FS6-120A carry this fixed object? The cell model says (§3.2.2 ii)."""
+        rule = getattr(self.cell, "on_sensor", None)
+        if rule is not None:
+            return bool(rule(o.name))
+        return o.location.frame == "S" and bottom_s > -1e-6
 
     def _build_static_object(self, parent, T_parent_mm, o, facets, hole_specs) -> None:
         """Geoms of a fixed object in `parent` (whose frame is T_parent in {B});
@@ -445,14 +452,11 @@ class SimCell:
         self.sensor.reset_bias()
 
     def _assembled_pose_m(self, obj) -> np.ndarray:
-        """A part assembled in a hole sits on the hole's floor. (The cell model
-        puts its end in the entrance plane; here it is pushed home.)"""
-        # the cell model seats it (on the hole's floor unless its location gives a depth);
-        # 10 µm short of the floor so that it starts without contact
+        """A part assembled in a hole, where the cell model seats it (on the
+        hole's floor unless it gives a depth), a hair up so it starts free."""
         host = self.cell.sides[obj.location.assembled_in]
-        axis = self.cell.side_in_base(host.name)[:3, 2]
-        T = G.translate(*(axis * 0.01)) @ self.cell.object_in_base(obj.name)
-        return _to_m(T)
+        lift = self.cell.side_in_base(host.name)[:3, 2] * 0.005
+        return _to_m(G.translate(*lift) @ self.cell.object_in_base(obj.name))
 
     def _park(self, so: SimObject) -> None:
         m, d = self.model, self.data
