@@ -120,3 +120,10 @@ def test_assembled_part_sits_on_its_hole_floor(thesis_cell):
     assert depth == pytest.approx(thesis_cell.sides["BLOCKS_SIDE9"].depth_mm, abs=0.02)
     # its weight is on the sensor (zeroed at start, read once it has settled)
     assert sim.true_load()[2] == pytest.approx(-(2.0 + 0.01) * 9.81, abs=0.01)
+
+
+def test_reset_with_a_seed_repeats_a_trial(sim):
+    sim.reset(seed=21)
+    a = sim.present("PEG3")
+    sim.reset(seed=21)
+    assert sim.present("PEG3") == a

@@ -424,10 +424,14 @@ class SimCell:
         return sum(w * p for w, p in ws) / total
 
     # ------------------------------------------------------------- state
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
         """Back to the start: arm at soft home, parts off-stage (LOCPIN-like
-        parts assembled in their holes), sensor unbiased."""
+        parts assembled in their holes), sensor zeroed. With a seed, the
+        scatter, vision and sensor noise restart from it (one trial, one seed)."""
         m, d = self.model, self.data
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+            self.sensor._rng = self.rng
         mujoco.mj_resetData(m, d)
         home = self.robot.home_joints_deg
         d.qpos[self._jnt_qpos] = np.radians(home)
