@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-all setup clean
+.PHONY: run test test-all setup system-deps clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -14,15 +14,24 @@ $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-setup: $(STAMP)
+# Offscreen rendering (tal run --render) needs Debian's OSMesa; everything else runs without it,
+# so a machine where it cannot be installed still runs and tests (rendering then says so and is skipped).
+system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then \
+	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	    (apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null) || echo "note: libosmesa6 not installed; offscreen rendering is off"; \
+	  else echo "note: libosmesa6 missing and cannot be installed here; offscreen rendering is off"; fi; \
+	fi
 
-run: $(STAMP)
-	$(VENV)/bin/tal compile programs/demo.tal
+setup: $(STAMP) system-deps
 
-test: $(STAMP)
+run: $(STAMP) system-deps
+	$(VENV)/bin/tal run programs/demo.tal --trace demo.trace.jsonl
+
+test: $(STAMP) system-deps
 	$(PY) -m pytest -m "not slow"
 
-test-all: $(STAMP)
+test-all: $(STAMP) system-deps
 	$(PY) -m pytest
 
 clean:

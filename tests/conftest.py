@@ -6,7 +6,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+# offscreen rendering through Debian's OSMesa where it is installed (the Makefile installs it)
+import ctypes.util  # noqa: E402
+if ctypes.util.find_library("OSMesa"):
+    os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 
 def pytest_addoption(parser):
