@@ -131,7 +131,9 @@ ROW = {r.command: r for r in ROWS}
 
 # What a single fault (count=1) must end in: "ok" unless listed.
 EXPECT_ONCE = {("M", "overlimit"): LimitExceeded, ("R", "overlimit"): LimitExceeded,
-               ("DATA", "overlimit"): LimitExceeded}
+               ("DATA", "overlimit"): LimitExceeded,
+               # a MOVE / HOME that never arrived: the position shows it, and it is not re-sent
+               ("M", "lost"): DeviceTimeout, ("H", "lost"): DeviceTimeout}
 for _row in ROWS:
     EXPECT_ONCE[(_row.command, "disconnect")] = DeviceDisconnected
 
@@ -246,8 +248,11 @@ def test_one_fault(env_factory, command, kind):
     assert result == expected, f"{command}:{kind} -> {result} {value!r}"
     if result == "ok":
         assert ROW[command].check(env, value) is not False, f"{command}:{kind}: wrong result {value!r}"
-    if result is LimitExceeded and command == "M":
-        assert env.world.arm_steps() == (0,) * 6, "a refused move must not move the arm"
+    if command == "M" and result in (LimitExceeded, DeviceTimeout):
+        assert env.world.arm_steps() == (0,) * 6, "a refused or lost move must not move the arm"
+        assert env.world.moves == [], "and must not be re-sent"
+    if command == "H" and result is DeviceTimeout:
+        assert env.world.arm_steps() == (4, 4, 0, 0, 0, 0) and len(env.world.moves) == 1
     _still_works(env, command, result)
 
 
@@ -262,7 +267,7 @@ def test_persistent_fault(env_factory, command, kind):
     _still_works(env, command, result)
 
 
-@pytest.mark.parametrize("kind", ["noreply", "garble", "disconnect"])
+@pytest.mark.parametrize("kind", ["lost", "noreply", "garble", "disconnect"])
 @pytest.mark.parametrize("command", ["ESC", "R", "M", "H", "BANNER", "DATA", "DF", "CR"])
 def test_one_fault_over_tcp(env_factory, command, kind):
     env = env_factory(command, "tcp")

@@ -113,6 +113,8 @@ class AstekEmulator(DeviceEmulator):
             self.deliver(p.encode_error(), self.faults.take(key))
             return
         fault = self.faults.take(cmd.key)
+        if fault is not None and fault.kind == "lost":
+            return
         then = None
         if cmd.key == "CR":
             new_baud = p.RATE_BAUD[cmd.args[0]]

@@ -87,7 +87,7 @@ class DeviceEmulator:
 
     def deliver(self, data: bytes, fault: FaultSpec | None) -> None:
         kind = fault.kind if fault is not None else None
-        if kind == "noreply":
+        if kind in ("noreply", "lost"):
             return
         if kind == "delay" and self.wait(fault.delay_s):
             return

@@ -5,6 +5,8 @@ astek_protocol.COMMAND_KEYS: "ESC", "M", "R", ..., "EO", "DF", ..., plus
 "BANNER" for the sensor's empty-line banner and "DATA" for its force records)
 and what goes wrong with the device's reply to it:
 
+    lost        the command never reaches the device: not executed, no reply
+                (DATA: the record is not sent)
     noreply     nothing is sent (the command itself is still executed)
     delay       the reply is sent `s` seconds late (the device is busy meanwhile)
     garble      the middle byte of the reply has its top bit flipped
@@ -29,7 +31,7 @@ from dataclasses import dataclass, field
 
 from runtime.devices import astek_protocol, sir1_protocol
 
-KINDS = ("noreply", "delay", "garble", "truncate", "extra", "disconnect", "frozen", "overlimit")
+KINDS = ("lost", "noreply", "delay", "garble", "truncate", "extra", "disconnect", "frozen", "overlimit")
 DEVICE_OF = {**{k: "arm" for k in sir1_protocol.COMMAND_KEYS},
              **{k: "sensor" for k in astek_protocol.COMMAND_KEYS}}
 # where the content faults mean something; elsewhere they leave the reply alone

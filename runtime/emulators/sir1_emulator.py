@@ -48,6 +48,8 @@ class Sir1Emulator(DeviceEmulator):
             self.deliver(p.encode_refusal(p.ERR_SYNTAX), self.faults.take(key))
             return
         fault = self.faults.take(cmd.key)
+        if fault is not None and fault.kind == "lost":
+            return
         reply = getattr(self, "_do_" + cmd.key)(cmd, fault)
         if reply is None:            # stopping
             return
