@@ -5,6 +5,7 @@ not), one PNG: Fx Fy Fz and Mx My against time with the algorithm's phases
 shaded (Fig 5.8/5.9), and for an insertion Fz against depth with the
 corrections marked (Fig 5.10–5.12). One figure is written to FILE.png; several
 to FILE-line7.png, FILE-line8.png, ... (default FILE: the trace's name with .png).
+A trace may be gzip-compressed (.gz).
 
 Exit 0 when every figure was written, 1 when the file is not a trace or holds
 no insertion, 2 for usage errors (no such file, a line with no cycles, an
@@ -28,13 +29,19 @@ def add_arguments(parser):
     parser.add_argument("--dpi", type=int, default=100, help="resolution (default 100: a 900x1050 figure)")
 
 
+def default_output(trace: Path) -> Path:
+    """run.jsonl -> run.png, run.jsonl.gz -> run.png, beside the trace."""
+    name = trace.name[:-3] if trace.name.endswith(".gz") else trace.name
+    return trace.with_name(Path(name).stem + ".png")
+
+
 def main(args) -> int:
     trace = Path(args.trace)
     if not trace.exists():
         raise UsageError(f"no such trace file: {args.trace}")
     if trace.is_dir():
         raise UsageError(f"{args.trace} is a folder, not a trace file")
-    out = Path(args.output) if args.output else trace.with_suffix(".png")
+    out = Path(args.output) if args.output else default_output(trace)
     if out.suffix.lower() != ".png":
         raise UsageError(f"the output must be a .png file, not {out.name}")
     if not out.parent.is_dir():

@@ -21,6 +21,7 @@ matplotlib is used through its Agg canvas only: no display, no pyplot state.
 """
 from __future__ import annotations
 
+import gzip
 import json
 import math
 from dataclasses import dataclass, field
@@ -118,11 +119,13 @@ class Mating:
 
 # ------------------------------------------------------------------ reading
 def load_trace(path: str | Path) -> list[dict]:
-    """The records of a trace file. OSError when it cannot be read; TraceError when it is
-    not a trace (a torn last line, from a crash, is skipped as the executor's reader does)."""
+    """The records of a trace file (.gz: gzip-compressed). OSError when it cannot be read;
+    TraceError when it is not a trace (a torn last line, from a crash, is skipped as the
+    executor's reader does)."""
     records, bad = [], 0
+    opener = gzip.open if str(path).endswith(".gz") else open
     try:
-        with open(path, encoding="utf-8") as f:
+        with opener(path, "rt", encoding="utf-8") as f:
             for text in f:
                 if not text.strip():
                     continue
@@ -135,8 +138,8 @@ def load_trace(path: str | Path) -> list[dict]:
                     records.append(rec)
                 else:
                     bad += 1
-    except UnicodeDecodeError:
-        raise TraceError(f"{path} is not a trace: not UTF-8 text") from None
+    except (UnicodeDecodeError, gzip.BadGzipFile, EOFError):
+        raise TraceError(f"{path} is not a trace: not UTF-8 (or gzip) text") from None
     if not records:
         why = "it is empty" if bad == 0 else "no line of it is a trace record (JSON with `t` and `event`)"
         raise TraceError(f"{path} is not a trace: {why}")

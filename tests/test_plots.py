@@ -1,0 +1,291 @@
+"""tal plot and plot_bench: figures checked for what they show, from a real trace.
+
+tests/data/trace_demo_thesis_seed3.jsonl.gz is the trace of a real simulated run,
+`tal run programs/demo.tal --strategy thesis --seed 3 --trace FILE` (then gzip -9):
+line 6 pulls the locating pin, lines 7 and 8 insert PEG3 (one lateral correction)
+and PEG1, line 12 presses a sheet; every task ASMFREE.
+"""
+from __future__ import annotations
+
+import copy
+import gzip
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+from PIL import Image  # noqa: E402
+
+from tal import plots  # noqa: E402
+from tal.cli import main  # noqa: E402
+
+TRACE = "tests/data/trace_demo_thesis_seed3.jsonl.gz"
+
+
+@pytest.fixture(scope="module")
+def records(root):
+    return plots.load_trace(root / TRACE)
+
+
+@pytest.fixture(scope="module")
+def cycles(records):
+    return [r for r in records if r["event"] == "cycle" and r["line"] == 7]
+
+
+@pytest.fixture(scope="module")
+def mating(records):
+    (m,) = plots.matings(records, line=7)
+    return m
+
+
+@pytest.fixture(scope="module")
+def line7(records):
+    """The records of line 7 alone: one insertion."""
+    return [r for r in records if r["line"] == 7]
+
+
+@pytest.fixture(scope="module")
+def figure(mating):
+    return plots.mating_figure(mating)
+
+
+def _ax(fig, gid):
+    (ax,) = [a for a in fig.axes if a.get_gid() == gid]
+    return ax
+
+
+def _write(path, records):
+    path.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------------ reading the trace
+def test_the_insertions_of_the_demo(records):
+    assert [m.line for m in plots.matings(records)] == [7, 8]
+    assert [m.line for m in plots.all_matings(records)] == [6, 7, 8, 12]
+
+
+def test_the_insertion_is_every_cycle_of_its_line(mating, cycles):
+    assert mating.line == 7 and mating.is_insertion
+    assert mating.strategy == "thesis"
+    assert mating.result["robstate"] == "ASMFREE"
+    assert len(mating.t) == len(cycles) == mating.wrench.shape[0]
+    assert mating.t[0] == 0.0
+    assert np.allclose(mating.t + mating.t0, [c["t"] for c in cycles])
+    assert np.allclose(mating.wrench, [c["wrench"] for c in cycles])
+    # the guarded approach first, then the thesis algorithm's phases
+    assert mating.phases[0] == "contact"
+    assert {"guarded_descent", "lateral_correction"} <= set(mating.phases)
+
+
+def test_spans_cover_the_phases_in_order(mating):
+    spans = mating.spans()
+    names = [s[0] for s in spans]
+    # one span per run of equal phases, starting at the run's first cycle, ending where the next starts
+    starts = [i for i in range(len(mating.phases)) if i == 0 or mating.phases[i] != mating.phases[i - 1]]
+    assert names == [mating.phases[i] for i in starts]
+    assert [a for _, a, _ in spans] == [mating.t[i] for i in starts]
+    assert [b for _, _, b in spans[:-1]] == [a for _, a, _ in spans[1:]]
+    assert spans[0][1] == 0.0 and spans[-1][2] > mating.t[-1]
+
+
+def test_a_line_run_twice_gives_two_matings(line7):
+    again = copy.deepcopy(line7)
+    shift = line7[-1]["t"] + 1.0
+    for r in again:
+        r["t"] += shift
+    ms = plots.matings(line7 + again)
+    assert [m.line for m in ms] == [7, 7]
+    assert len(ms[0].t) == len(ms[1].t)
+    assert ms[1].t0 == pytest.approx(ms[0].t0 + shift)
+
+
+# ------------------------------------------------------------------ the figure
+def test_time_panels_hold_the_five_series_of_the_trace(figure, cycles):
+    forces, moments = _ax(figure, "forces"), _ax(figure, "moments")
+    assert moments.get_xlabel() == "time from the start of the mating (s)"
+    assert forces.get_ylabel() == "force (N)" and moments.get_ylabel() == "moment (N·m)"
+    w = np.array([c["wrench"] for c in cycles])
+    t = np.array([c["t"] for c in cycles]) - cycles[0]["t"]
+    lines = {ln.get_label(): ln for ax in (forces, moments) for ln in ax.get_lines() if not ln.get_label().startswith("_")}
+    assert set(lines) == {"Fx", "Fy", "Fz", "Mx", "My"}
+    for k, name in enumerate(("Fx", "Fy", "Fz", "Mx", "My")):
+        x, y = lines[name].get_data()
+        assert len(y) == len(cycles)
+        assert np.allclose(x, t)
+        assert np.allclose(y, w[:, k]), name
+    assert {ln.get_label() for ln in forces.get_lines()} >= {"Fx", "Fy", "Fz"}
+    assert {ln.get_label() for ln in moments.get_lines()} >= {"Mx", "My"}
+
+
+def test_phase_spans_are_shaded_where_the_phases_were(figure, mating):
+    forces = _ax(figure, "forces")
+    shaded = [(p.get_gid(), p.get_x(), p.get_x() + p.get_width()) for p in forces.patches
+              if (p.get_gid() or "").startswith("phase:")]
+    want = [(f"phase:{n}", a, b) for n, a, b in mating.spans() if n != "done"]
+    assert len(shaded) == len(want)
+    for (g, a, b), (g2, a2, b2) in zip(shaded, want):
+        assert g == g2 and a == pytest.approx(a2) and b == pytest.approx(b2)
+    lateral = [s for s in shaded if s[0] == "phase:lateral_correction"]
+    first = mating.t[mating.phases.index("lateral_correction")]
+    assert lateral and lateral[0][1] == pytest.approx(first)
+    # the phases are named in the figure's legend
+    legend_text = {t.get_text() for lg in figure.legends for t in lg.get_texts()}
+    assert {"contact", "guarded descent", "lateral correction"} <= legend_text
+
+
+def test_fz_depth_panel_is_the_trace(figure, cycles):
+    ax = _ax(figure, "fz_depth")
+    assert ax.get_xlabel() == "insertion depth (mm)" and ax.get_ylabel() == "Fz (N)"
+    with_depth = [c for c in cycles if c["depth_mm"] is not None]
+    (fz,) = [ln for ln in ax.get_lines() if ln.get_label() == "Fz"]
+    x, y = fz.get_data()
+    assert np.allclose(x, [c["depth_mm"] for c in with_depth])
+    assert np.allclose(y, [c["wrench"][2] for c in with_depth])
+    assert max(x) == pytest.approx(20.0, abs=0.05)
+    # the correction's cycles are marked, at their own (depth, Fz)
+    (marks,) = [c for c in ax.collections if c.get_gid() == "corr:lateral_correction"]
+    lat = [(c["depth_mm"], c["wrench"][2]) for c in with_depth if c["phase"] == "lateral_correction"]
+    assert np.allclose(marks.get_offsets(), lat)
+    assert not [a for a in figure.axes for ln in a.get_lines() if ln.get_gid() == "failure"]
+
+
+def test_a_failed_insertion_is_marked_where_it_stopped(line7):
+    bad = copy.deepcopy(line7)
+    res = [r for r in bad if r["event"] == "result"][-1]
+    res.update(robstate="MATFAIL", ok=False, failure="wedge")
+    (m,) = plots.matings(bad)
+    fig = plots.mating_figure(m)
+    (cross,) = [ln for ln in _ax(fig, "fz_depth").get_lines() if ln.get_gid() == "failure"]
+    assert cross.get_label() == "stopped: MATFAIL wedge"
+    assert cross.get_xdata()[0] == pytest.approx(m.depth[np.isfinite(m.depth)][-1])
+    assert "MATFAIL (wedge)" in fig.axes[0].get_title(loc="left")
+
+
+def test_a_motion_that_is_not_an_insertion_has_no_depth_panel(records):
+    (m,) = plots.matings(records, line=6)           # RMV_LOC_PIN: the pull
+    assert not m.is_insertion and set(m.phases) == {"pull"}
+    fig = plots.mating_figure(m)
+    assert {a.get_gid() for a in fig.axes} == {"forces", "moments"}
+    (fz,) = [ln for ln in _ax(fig, "forces").get_lines() if ln.get_label() == "Fz"]
+    assert len(fz.get_ydata()) == len(m.t) == 769
+
+
+# ------------------------------------------------------------------ the PNG and the command
+def test_tal_plot_writes_a_png_that_shows_something(root, tmp_path, capsys):
+    out = tmp_path / "peg.png"
+    assert main(["plot", str(root / TRACE), "--line", "7", "-o", str(out)]) == 0
+    assert "line 7 insertion, 1155 cycles" in capsys.readouterr().out
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert img.shape == (1050, 900, 3)
+    assert img.std() > 20
+    # the series colours are there (tab:green is Fz)
+    green = (np.abs(img.astype(int) - (44, 160, 44)).sum(axis=2) < 30).sum()
+    assert green > 500
+
+
+def test_several_insertions_give_one_file_each(root, records, tmp_path, capsys):
+    trace = _write(tmp_path / "demo.jsonl", records)
+    assert main(["plot", str(trace)]) == 0                       # default: beside the trace
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["demo-line7.png", "demo-line8.png"]
+    assert main(["plot", str(trace), "--line", "8", "-o", str(tmp_path / "only.png")]) == 0
+    assert (tmp_path / "only.png").exists()
+
+
+def test_a_gzip_trace_is_read_and_named_without_its_suffixes(root, tmp_path):
+    gz = tmp_path / "run.jsonl.gz"
+    gz.write_bytes((root / TRACE).read_bytes())
+    assert main(["plot", str(gz), "--line", "8"]) == 0
+    assert (tmp_path / "run.png").exists()
+
+
+@pytest.mark.parametrize("content, code, words", [
+    (None, 2, "no such trace file"),
+    ("", 1, "is not a trace: it is empty"),
+    ("hello\nworld\n", 1, "is not a trace"),
+    ('{"a": 1}\n[1, 2]\n', 1, "is not a trace"),
+    (b"\xff\xfe\x00binary", 1, "not UTF-8"),
+])
+def test_bad_input_is_one_clear_line(tmp_path, capsys, content, code, words):
+    path = tmp_path / "bad.jsonl"
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
+        path.write_text(content)
+    assert main(["plot", str(path)]) == code
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_a_trace_without_insertion_says_which_lines_it_has(records, tmp_path, capsys):
+    no_insert = [r for r in records if r.get("line") not in (7, 8)]
+    trace = _write(tmp_path / "contact.jsonl", no_insert)
+    assert main(["plot", str(trace)]) == 1
+    err = capsys.readouterr().err
+    assert "no insertion" in err and "6 (pull), 12 (contact/hold)" in err and "--line" in err
+    assert main(["plot", str(trace), "--line", "12"]) == 0       # the press, on request
+
+
+def test_usage_errors(root, tmp_path, capsys):
+    trace = str(root / TRACE)
+    assert main(["plot", trace, "--line", "99"]) == 2      # no such line
+    assert "no control cycles on line 99" in capsys.readouterr().err
+    assert main(["plot", trace, "-o", str(tmp_path / "nope" / "x.png")]) == 2
+    assert main(["plot", trace, "-o", str(tmp_path / "x.jpg")]) == 2
+    assert main(["plot", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no such folder" in err and ".png" in err and "folder, not a trace" in err
+
+
+# ------------------------------------------------------------------ bench
+BENCH = {"strategies": [
+    {"name": "thesis", "success_rate": 0.85, "ci95": [0.78, 0.90], "median_time_s": 12.0, "p95_time_s": 30.5,
+     "p99_peak_force_n": 9.1, "failures": {"wedge": 9, "lost_hole": 6}},
+    {"name": "admittance", "success_rate": 0.99, "ci95": [0.95, 1.0], "median_time_s": 4.2, "p95_time_s": 6.0,
+     "p99_peak_force_n": 8.0, "failures": {"jam": 1}},
+], "rtf": 3.5}
+
+
+def test_bench_figure_shows_rates_with_their_intervals_and_times():
+    fig = plots.bench_figure(BENCH)
+    ax_s, ax_t = _ax(fig, "success"), _ax(fig, "time")
+    bars = [p for p in ax_s.patches]
+    assert [round(b.get_height(), 6) for b in bars] == [85.0, 99.0]
+    (err,) = ax_s.containers[1:] or [None]
+    segs = err.lines[2][0].get_segments()
+    assert [(round(s[0][1], 6), round(s[1][1], 6)) for s in segs] == [(78.0, 90.0), (95.0, 100.0)]
+    assert [t.get_text() for t in ax_s.get_xticklabels()] == ["thesis", "admittance"]
+    texts = [t.get_text() for t in ax_s.texts]
+    assert "85 %\nlost_hole 6, wedge 9" in texts and "99 %\njam 1" in texts
+    heights = sorted(round(p.get_height(), 6) for p in ax_t.patches)
+    assert heights == [4.2, 6.0, 12.0, 30.5]
+    assert ax_t.get_ylabel() == "insertion time (s)"
+
+
+def test_plot_bench_writes_a_png(tmp_path):
+    out = plots.plot_bench(BENCH, tmp_path / "bench.png")
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert img.shape[0] == 420 and img.std() > 20
+
+
+def test_bench_rates_in_percent_are_not_scaled_again():
+    pct = json.loads(json.dumps(BENCH))
+    for s in pct["strategies"]:
+        s["success_rate"] *= 100
+        s["ci95"] = [v * 100 for v in s["ci95"]]
+    ax = _ax(plots.bench_figure(pct), "success")
+    assert [round(b.get_height(), 6) for b in ax.patches] == [85.0, 99.0]
+
+
+def test_bench_without_strategies_is_an_error():
+    with pytest.raises(plots.TraceError):
+        plots.bench_figure({"strategies": []})
+
+
+def test_committed_trace_is_small_and_real(root):
+    raw = (root / TRACE).read_bytes()
+    assert len(raw) < 300_000
+    text = gzip.decompress(raw).decode()
+    assert '"event":"result"' in text and '"robstate":"ASMFREE"' in text
