@@ -8,8 +8,7 @@
 
 The camera follows the part in the gripper (or the wrist when the gripper is
 empty) from the side, a little above, so the peg and the hole it is going
-into are both in view; the parts with holes are drawn see-through, so the
-peg stays visible once it is in the bore. Each frame is labelled with the
+into are both in view. Each frame is labelled with the
 line, phase, cell time, Fz and depth of the control cycle it was taken at.
 
 OpenGL: MuJoCo chooses its GL back end when it is imported (MUJOCO_GL). Left
@@ -79,21 +78,11 @@ def _hole_entrances(sim) -> np.ndarray:
     return np.array(pts, float).reshape(-1, 3)
 
 
-def _see_through_geoms(sim) -> np.ndarray:
-    """Ids of the geoms of objects that have holes (the block): drawn translucent."""
-    cell = sim.cell
-    holed = {o.name for o in cell.objects.values() if any(s.kind == "hole" for s in o.sides.values())}
-    sides = [s.name for s in cell.sides.values() if s.kind == "hole"]
-    prefixes = tuple(f"fixed_{n}" for n in holed) + tuple(f"{s}_" for s in sides)
-    m = sim.model
-    return np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith(prefixes)], int)
-
-
 class Recorder:
     """Frames of a SimCell, taken every 1/fps s of cell time when capture() is called."""
 
     def __init__(self, sim, width: int = 320, height: int = 240, fps: float = 10.0, max_frames: int = 240,
-                 distance_m: float = 0.24, elevation_deg: float = -20.0, see_through: float = 0.5,
+                 distance_m: float = 0.24, elevation_deg: float = -20.0, azimuth_deg: float = 80.0,
                  labels: bool = True):
         self.sim = sim
         self.width, self.height = int(width), int(height)
@@ -125,10 +114,9 @@ class Recorder:
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self._camera.distance = distance_m
         self._camera.elevation = elevation_deg
-        self._alpha = see_through
+        self.azimuth_deg = azimuth_deg
         self._holes = _hole_entrances(sim)
         self.near_hole_mm = 40.0
-        self._clear = set(_see_through_geoms(sim).tolist()) if see_through < 1 else set()
         # a closed context at exit, whatever the caller does: the GL finaliser raises at teardown
         atexit.register(_close_ref, weakref.ref(self))
         first = self.render()
@@ -154,8 +142,9 @@ class Recorder:
             if gap[k] < self.near_hole_mm and -10.0 < p[2] - self._holes[k, 2] < 150.0:
                 p = self._holes[k] + np.array([0.0, 0.0, 12.0])
         cam.lookat[:] = p / 1000.0
-        bearing = math.degrees(math.atan2(p[1], p[0]))
-        cam.azimuth = bearing + 125.0        # the camera stands ahead and to the side of the part
+        # azimuth_deg from the bearing of the part seen from the base: 80° looks across that
+        # line, at the gripper fingers' gap, with the block's top face (its holes) in view
+        cam.azimuth = math.degrees(math.atan2(p[1], p[0])) + self.azimuth_deg
 
     # ------------------------------------------------------------ frames
     def render(self, record: dict | None = None) -> np.ndarray:
@@ -180,11 +169,6 @@ class Recorder:
             head = scn.lights[0]
             head.ambient[:] = (0.35, 0.35, 0.35)
             head.diffuse[:] = (0.75, 0.75, 0.75)
-        if self._clear:
-            for i in range(scn.ngeom):
-                g = scn.geoms[i]
-                if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid in self._clear:
-                    g.rgba[3] = self._alpha
 
     def _label(self, rec: dict | None) -> None:
         t = self.sim.time
@@ -209,7 +193,7 @@ class Recorder:
         if self.problem is not None or self._mjr is None:
             return False
         t = self.sim.time
-        if t < self._next_t:
+        if t < self._next_t - 1e-6:            # (the tolerance: cell time is a sum of float steps)
             return True
         try:
             frame = self.render(record)
