@@ -56,6 +56,7 @@ class Repl:
         self.session = session
         self.out = out or sys.stdout
         self.failures = 0          # instructions (and meta-commands) that did not end well
+        self.interrupted = False   # the last instruction was stopped by Ctrl-C
         self.describe_backend = describe_backend
 
     # ------------------------------------------------------------ output
@@ -82,12 +83,14 @@ class Repl:
         return True
 
     def show(self, o: Outcome):
+        self.interrupted = o.interrupted
         if o.diagnostics:
             self.fail(o.render_diagnostics(self.session.lines))
             return
         if o.result is None:
             return
         if o.interrupted:
+            self.say()      # past the ^C the terminal echoed
             self.fail(result_line(o.result))
             self.say("interrupted: the arm holds where it stopped")
         elif o.ok:
@@ -221,6 +224,8 @@ class Repl:
         for raw in stream:
             if not self.handle(raw):
                 break
+            if self.interrupted:    # Ctrl-C stops a script, not only its motion (exit 130)
+                raise KeyboardInterrupt
         return 0 if self.failures == 0 else 1
 
     def run_interactive(self, history_file: str | None) -> int:

@@ -51,6 +51,7 @@ class Outcome:
     restored: bool = False                  # the session's state was put back to before it
     interrupted: bool = False
     label: tuple[str, list[str], int] | None = None   # (file, its lines, its line) when it came from :load
+    verb_span: Span | None = None           # where a diagnostic about the whole instruction points
 
     @property
     def ok(self) -> bool:
@@ -152,6 +153,7 @@ class Session:
             out.diagnostics = [Diagnostic("one instruction at a time", program.instructions[1].span)]
             return out, None
         self.checker.diags = []
+        out.verb_span = program.instructions[0].verb.span
         task = self.checker.instruction(program.instructions[0])
         errors = [d for d in self.checker.diags if d.severity == "error"]
         if errors or task is None:
@@ -161,7 +163,7 @@ class Session:
         try:
             step = self.planner.plan(task)
         except PlanningError as exc:
-            out.diagnostics = [Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(line, 1))]
+            out.diagnostics = [Diagnostic(str(exc).rsplit(" (line", 1)[0], out.verb_span)]
             return out, None
         out.step = step
         reach = reach_diagnostics(self.cell, P.Plan(self.cell.name, self.cell.path, (step,)))
@@ -187,7 +189,7 @@ class Session:
             out, task = self._prepare(text, line)
             if task is not None:
                 blocked = self.executor.preflight(P.Plan(self.cell.name, self.cell.path, (out.step,)))
-                out.diagnostics = [Diagnostic(why, Span.point(line, 1)) for _, why in blocked]
+                out.diagnostics = [Diagnostic(why, out.verb_span) for _, why in blocked]
         finally:
             self.lines.pop()
             self._restore(snap)
@@ -199,6 +201,7 @@ class Session:
         snap = self._snapshot()
         self.lines.append(text)
         out = Outcome(line, text.strip(), text, label=label)
+        t0 = self.backend.time_s()
         try:
             out, task = self._prepare(text, line)
             out.label = label
@@ -211,7 +214,7 @@ class Session:
                 return out
             blocked = self.executor.preflight(P.Plan(self.cell.name, self.cell.path, (out.step,)))
             if blocked:
-                out.diagnostics = [Diagnostic(why, Span.point(line, 1),
+                out.diagnostics = [Diagnostic(why, out.verb_span,
                                               f"nothing moved; the {self.backend.name} backend cannot do this")
                                    for _, why in blocked]
                 self._restore(snap)
@@ -223,6 +226,13 @@ class Session:
             out.interrupted = True
             out.result = StepResult(line, out.source, robstate=MATFAIL, failure="interrupted",
                                     detail="stopped by the operator")
+            out.result.time_s = self.backend.time_s() - t0
+            self._restore(snap)
+            out.restored = True
+            return out
+        except Exception as exc:    # a bug below us: keep the session alive, and say what it was
+            out.result = StepResult(line, out.source, robstate=MATFAIL, failure="internal",
+                                    detail=f"{type(exc).__name__}: {exc} (a bug in tal or its runtime; please report it)")
             self._restore(snap)
             out.restored = True
             return out
@@ -271,13 +281,13 @@ class Session:
         """Write the accepted instructions as a program with its CELL header; returns how many."""
         p = Path(path)
         cell = Path(self.cell.path).resolve()
-        # relative to the program's folder, as CELL paths are, when the two sit near each other
+        # relative to the program's folder, as CELL paths are, when the two share a folder
         # (programs/x.tal and programs/cells/); else absolute, so the file works where it was saved
+        folder = p.resolve().parent
         try:
-            rel = os.path.relpath(cell, p.resolve().parent)
+            common = Path(os.path.commonpath([cell, folder]))
+            rel = str(cell) if common == Path(common.anchor) else os.path.relpath(cell, folder)
         except ValueError:      # another drive
-            rel = str(cell)
-        if Path(rel).parts[:3] == ("..", "..", ".."):
             rel = str(cell)
         body = ["# saved by tal repl: the instructions of the session that ended ASMFREE",
                 f'CELL "{Path(rel).as_posix()}"', ""]

@@ -1,5 +1,6 @@
 """The interactive session on a fake cell: state that persists, is restored on failure, :plan, :save/:load, completion."""
 import io
+import re
 from pathlib import Path
 
 import pytest
@@ -208,3 +209,37 @@ def test_completion_of_meta_commands_and_files(thesis_cell, tmp_path):
     got = words(s, f":load {tmp_path}/")
     assert f"{tmp_path}/prog.tal" in got and f"{tmp_path}/sub/" in got
     assert "off" in words(s, ":trace o")
+
+
+def test_ctrl_c_ends_a_script_read_from_stdin(thesis_cell):
+    s = Session(thesis_cell, lambda m: _Interrupting(m))
+    out = io.StringIO()
+    with pytest.raises(KeyboardInterrupt):
+        Repl(s, out).run_lines(io.StringIO(f"{PIN}\n:objects\n"))
+    assert "interrupted: stopped by the operator" in out.getvalue() and "FIXTURE" not in out.getvalue()
+
+
+class _Broken(FakeCell):
+    def request(self, obj):
+        raise ValueError("no such thing")
+
+
+def test_a_bug_below_keeps_the_session_alive(thesis_cell):
+    s = Session(thesis_cell, lambda m: _Broken(m))
+    o = s.submit("SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4")
+    assert o.restored and o.result.failure == "internal" and "ValueError: no such thing" in o.result.detail
+    assert states(s)["PEG3"] == "presented"
+
+
+def test_load_through_the_repl_reports_progress(thesis_cell, tmp_path):
+    prog = tmp_path / "p.tal"
+    prog.write_text(f'CELL "elsewhere.toml"\n{PIN}\n{PIN}\n')
+    out = io.StringIO()
+    r = Repl(session(thesis_cell), out)
+    r.handle(f":load {prog}")
+    text = out.getvalue()
+    assert re.search(r"^line 1\s+ASMFREE", text, re.M) and f"{prog}:3:13: error: LOCPIN1 is not in the assembly" in text
+    assert f"{prog}: stopped at its line 3 after 1 ASMFREE" in text
+    assert "names the cell elsewhere.toml" in text and r.failures == 1
+    r.handle(":load /no/such/file.tal")
+    assert "no such program file" in out.getvalue() and r.failures == 2
