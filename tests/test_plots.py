@@ -289,3 +289,14 @@ def test_committed_trace_is_small_and_real(root):
     assert len(raw) < 300_000
     text = gzip.decompress(raw).decode()
     assert '"event":"result"' in text and '"robstate":"ASMFREE"' in text
+
+
+def test_bench_with_no_successful_trials_still_draws():
+    empty = {"strategies": [{"name": "thesis", "trials": 0, "success_rate": None, "ci95": [None, None],
+                             "median_time_s": None, "p95_time_s": None, "p99_peak_force_n": None, "failures": {}}],
+             "rtf": None}
+    fig = plots.bench_figure(empty)
+    ax = _ax(fig, "success")
+    assert [b.get_height() for b in ax.patches] == [0.0]
+    assert [t.get_text() for t in ax.texts] == ["n/a"]
+    assert not fig.get_suptitle()
