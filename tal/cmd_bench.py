@@ -1,0 +1,150 @@
+"""`tal bench PROGRAM`: Monte-Carlo trials of the program's insertion, strategies side by side.
+
+Each trial starts the peg above the hole with a lateral error uniform in
+±--lateral mm and a tilt uniform in ±--tilt degrees (about both axes of the
+hole frame), the same draws for every strategy (a paired comparison), and runs
+the strategy on the MuJoCo cell with the INSERT primitive's own thresholds.
+
+`tal bench --compiler` measures the compiler instead (python -m tal.bench_compile).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+
+from tal.cli import UsageError
+from tal.cmd_common import compile_args, summary
+
+HELP = "Monte Carlo benchmark of insertion strategies"
+
+
+def add_arguments(parser):
+    parser.add_argument("program", nargs="?", help="a TAL program with at least one insertion")
+    parser.add_argument("--cell", metavar="PATH", help="cell model; overrides the program's CELL header")
+    parser.add_argument("--line", type=int, help="the instruction to bench (default: the first insertion)")
+    parser.add_argument("--trials", type=int, default=500, help="trials per strategy (default 500)")
+    parser.add_argument("--strategies", default="thesis,admittance",
+                        help="comma-separated strategy names (default thesis,admittance)")
+    parser.add_argument("--strategy", help=argparse_suppress())
+    parser.add_argument("--lateral", type=float, default=1.0, help="lateral error range ± mm (default 1)")
+    parser.add_argument("--tilt", type=float, default=1.0, help="tilt range ± degrees (default 1)")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: the cores)")
+    parser.add_argument("--cell-kind", choices=("sim", "quasistatic"), default="sim",
+                        help="sim: the MuJoCo cell (default); quasistatic: the fast analytic contact model")
+    parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--plot", metavar="FILE.png", help="draw success rate and insertion time per strategy")
+    parser.add_argument("--compiler", action="store_true", help="benchmark the compiler instead")
+    parser.add_argument("--instructions", type=int, default=10000, help="--compiler: program size")
+
+
+def argparse_suppress():
+    import argparse
+    return argparse.SUPPRESS
+
+
+def main(args) -> int:
+    if args.compiler:
+        from tal import bench_compile
+        return bench_compile.main(["--instructions", str(args.instructions)] + (["--json"] if args.json else []))
+    if not args.program:
+        raise UsageError("give a program to bench (or --compiler)")
+    if args.trials < 1 or args.workers < 1:
+        raise UsageError("--trials and --workers must be at least 1")
+    if args.lateral < 0 or args.tilt < 0:
+        raise UsageError("--lateral and --tilt are ranges: give them ≥ 0")
+    from runtime.control import STRATEGIES
+    names = [s.strip().lower() for s in (args.strategy or args.strategies).split(",") if s.strip()]
+    unknown = [n for n in names if n not in STRATEGIES]
+    if unknown or not names:
+        raise UsageError(f"unknown strategy {', '.join(unknown) or '(none)'}; known: {', '.join(sorted(STRATEGIES))}")
+
+    comp = compile_args(args)
+    if not comp.ok:
+        print(summary(comp), file=sys.stderr)
+        return 2
+    from runtime.plan import Insert
+    inserts = [p for p in comp.plan.primitives if isinstance(p, Insert)]
+    if args.line is not None:
+        inserts = [p for p in inserts if p.line == args.line]
+    if not inserts:
+        where = f" on line {args.line}" if args.line is not None else ""
+        print(f"{comp.file}: no insertion{where} to bench (SIMP_PEG_IN_HOLE or MULT_PEG_IN_HOLE)", file=sys.stderr)
+        return 2
+    ins = inserts[0]
+
+    from runtime import bench
+    if args.cell_kind == "sim":
+        factory = bench.SimTrialFactory(cell_path=os.path.abspath(comp.cell_path), peg=ins.peg_side,
+                                        hole_side=ins.hole_side)
+    else:
+        factory = bench.QuasiStaticTrialFactory()
+    total = args.trials * len(names)
+    progress = _Progress(total, sys.stderr)
+    report = bench.run_trials(factory, ins, names, trials=args.trials, seed=args.seed, lateral_mm=args.lateral,
+                              tilt_deg=args.tilt, workers=min(args.workers, total), progress=progress)
+    progress.done()
+    data = to_json(report, comp.file, ins, args.cell_kind)
+    if args.plot:
+        from tal.plots import plot_bench
+        plot_bench(data, args.plot)
+    if args.json:
+        print(json.dumps(data))
+    else:
+        print(f"{comp.file} line {ins.line}: {ins.obj} {ins.peg_side} into {ins.hole_side}, depth {ins.depth_mm:g} mm, "
+              f"on the {args.cell_kind} cell")
+        print(bench.format_report(report))
+        print(f"simulator real-time factor {data['rtf']:.1f}x (simulated s per wall s in the workers)")
+    return 0
+
+
+def to_json(report, file: str, ins, cell_kind: str) -> dict:
+    def num(x):
+        return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 4)
+    sim_s = sum(s.sim_s for s in report.stats)
+    wall_s = sum(s.wall_s for s in report.stats)
+    return {
+        "program": file, "line": ins.line, "peg_side": ins.peg_side, "hole_side": ins.hole_side,
+        "depth_mm": ins.depth_mm, "cell": cell_kind, "trials": report.trials, "seed": report.seed,
+        "lateral_mm": report.lateral_mm, "tilt_deg": report.tilt_deg, "workers": report.workers,
+        "strategies": [{"name": s.strategy, "trials": s.trials, "successes": s.successes,
+                        "success_rate": num(s.success_rate), "ci95": [num(s.ci_low), num(s.ci_high)],
+                        "median_time_s": num(s.median_time_s), "p95_time_s": num(s.p95_time_s),
+                        "p99_peak_force_n": num(s.p99_peak_force_n), "failures": s.failures,
+                        "rtf": num(s.real_time_factor), "sim_s": num(s.sim_s), "wall_worker_s": num(s.wall_s)}
+                       for s in report.stats],
+        "rtf": num(sim_s / wall_s) if wall_s > 0 else None,
+        "wall_s": round(report.wall_s, 2),
+    }
+
+
+class _Progress:
+    """A progress bar on stderr (one line, redrawn) when it is a terminal; a line every 10 % otherwise."""
+
+    def __init__(self, total: int, stream):
+        self.total, self.n, self.ok, self.stream = total, 0, 0, stream
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.t0 = time.perf_counter()
+        self._next = 0.1
+
+    def __call__(self, outcome):
+        self.n += 1
+        self.ok += bool(outcome.ok)
+        frac = self.n / self.total
+        eta = (time.perf_counter() - self.t0) / frac * (1 - frac)
+        if self.tty:
+            bar = "#" * int(30 * frac)
+            self.stream.write(f"\r[{bar:<30}] {self.n}/{self.total} trials, {self.ok} ok, ~{eta:.0f} s left ")
+            self.stream.flush()
+        elif frac >= self._next - 1e-9:
+            self.stream.write(f"bench: {self.n}/{self.total} trials, {self.ok} ok, ~{eta:.0f} s left\n")
+            self.stream.flush()
+            self._next += 0.1
+
+    def done(self):
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
