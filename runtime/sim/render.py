@@ -119,7 +119,11 @@ class Recorder:
         self.near_hole_mm = 40.0
         # a closed context at exit, whatever the caller does: the GL finaliser raises at teardown
         atexit.register(_close_ref, weakref.ref(self))
-        first = self.render()
+        try:
+            first = self.render()
+        except Exception as exc:
+            self.close()
+            raise RenderUnavailable(f"the first offscreen frame failed: {exc}") from None
         if float(first.std()) < 1.0:
             self.close()
             raise RenderUnavailable("the OpenGL back end draws blank frames (EGL does here: use MUJOCO_GL=osmesa)")
