@@ -44,6 +44,8 @@ class SimBackend:
         why = _NOT_YET.get(type(prim))
         if why:
             return f"{prim.KIND} is not executable on this backend yet: {why}"
+        if type(prim) is P.Insert and prim.pins > 1:
+            return "INSERT of several pins is not executable on this backend yet: the simulator models single holes"
         if type(prim) is P.Press and prim.why in _INTERFERENCE:
             return f"PRESS ({prim.why}) is not executable on this backend yet: interference fits are not simulated"
         return None
