@@ -251,14 +251,19 @@ def _text_fields(cls) -> tuple[tuple[str, object], ...]:
 
 
 def primitive_text(p: Primitive) -> str:
-    parts = [f"L{p.line}", p.KIND]
     d = p.__dict__
-    for name, default in _text_fields(type(p)):
-        v = d[name]
-        if default is not dataclasses.MISSING and v == default:
-            continue   # fields at their default are left out: shorter lines, same plan
-        parts.append(f"{name}={_fmt(v)}")
-    return " ".join(parts)
+    tail = d.get("_text")
+    if tail is None:
+        parts = [p.KIND]
+        for name, default in _text_fields(type(p)):
+            v = d[name]
+            if default is not dataclasses.MISSING and v == default:
+                continue   # fields at their default are left out: shorter lines, same plan
+            parts.append(f"{name}={_fmt(v)}")
+        # a primitive never changes: its text (less the line) is kept with it, and copies
+        # on other lines (the planner's memo) share it
+        tail = d["_text"] = " ".join(parts)
+    return f"L{p.line} {tail}"
 
 
 def to_text(plan: Plan) -> str:
