@@ -220,6 +220,11 @@ class QuasiStaticPegHole:
         # The tip rim (bottom edge of the peg) against face, chamfer and wall.
         X = p + r * (_COS[:, None] * e1 + _SIN[:, None] * e2)
         delta = self._penetrations(X[:, 2], np.hypot(X[:, 0], X[:, 1]))
+        # A flat contact (rim on the face) is a plateau; a nanometre's tilt
+        # towards the tip's offset puts its one contact point mid-arc.
+        off = math.hypot(p[0], p[1])
+        if off > 1e-12:
+            delta = delta + 1e-9 * (X[:, 0] * p[0] + X[:, 1] * p[1]) / (off * r)
         for k in peaks(delta):
             phi = _refine(delta, k)
             x = p + r * (math.cos(phi) * e1 + math.sin(phi) * e2)
@@ -344,9 +349,11 @@ class QuasiStaticPegHole:
                 dq = dq / big
             norm0 = float(np.linalg.norm(Q / scale))
             step = 1.0
-            for _ in range(6):          # backtrack when an active-set change overshoots
+            # Backtrack only when a step overshoots wildly: a strict descent
+            # test would keep the peg from ever entering a contact.
+            for _ in range(6):
                 trial = self._balance(q + step * dq)
-                if np.linalg.norm(trial[0] / scale) <= norm0:
+                if np.linalg.norm(trial[0] / scale) <= 10.0 * norm0 + 1.0:
                     break
                 step *= 0.5
             q = q + step * dq
@@ -354,7 +361,9 @@ class QuasiStaticPegHole:
             res = float(np.linalg.norm(Q / scale))
             if res < best[0]:
                 best = (res, q, contacts, forces)
-            if np.max(np.abs(step * dq * scale)) < 1e-6:
+            # Converged when the imbalance is far below a sensor count (0.1 N)
+            # or the peg has stopped moving.
+            if res < 1e-3 or np.max(np.abs(step * dq * scale)) < 1e-6:
                 converged = True
                 break
         if not converged:
