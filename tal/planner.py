@@ -248,23 +248,30 @@ def friction(c: _Ctx) -> float:
 
 # ------------------------------------------------------------- the verbs
 
-def _insert(c: _Ctx, pins: int):
+def _fetch_and_mate(c: _Ctx, depth: float, contact_force: float, mate):
+    """The outline every fitting verb shares (Fig 2.4): fetch, position, guarded contact,
+    the verb's own mating primitives (`mate()`), release, retract."""
     fetch(c)
     up = position(c)
+    contact(c, up, contact_force)
+    mate()
+    release_and_retract(c, depth, up)
+    settle(c, depth)
+
+
+def _insert(c: _Ctx, pins: int):
     peg, hole = peg_and_hole(c)
     depth = insertion_depth(c)
     # FORCETHR is the threshold as written; the default is per pin
     fz1 = float(c.param("FORCETHR", c.d.insertion_force_n * pins))
     th = mechanics.insertion_thresholds(hole.diameter_mm, peg.diameter_mm, friction(c), fz1,
                                         c.d.angular_error_deg, depth)
-    contact(c, up, th.fz_th1_n)
-    c.emit(P.Insert, obj=c.task.obj, peg_side=c.held.name, hole_side=c.target.name, depth_mm=depth,
-           speed_mm_s=c.mate_speed, fz_th1_n=th.fz_th1_n, fz_th2_n=th.fz_th2_n, fx_th_n=th.fx_th_n, fy_th_n=th.fy_th_n,
-           mx_th_nm=th.mx_th_nm, my_th_nm=th.my_th_nm, max_rep=int(c.param("MAXREP", c.d.max_rep)),
-           timeout_s=c.timeout, force_limit_n=c.d.force_limit_n, torque_limit_nm=c.d.torque_limit_nm,
-           strategy=str(c.param("STRATEGY", "AUTO")).lower(), pins=pins)
-    release_and_retract(c, depth, up)
-    settle(c, depth)
+    _fetch_and_mate(c, depth, th.fz_th1_n, lambda: c.emit(
+        P.Insert, obj=c.task.obj, peg_side=c.held.name, hole_side=c.target.name, depth_mm=depth,
+        speed_mm_s=c.mate_speed, fz_th1_n=th.fz_th1_n, fz_th2_n=th.fz_th2_n, fx_th_n=th.fx_th_n, fy_th_n=th.fy_th_n,
+        mx_th_nm=th.mx_th_nm, my_th_nm=th.my_th_nm, max_rep=int(c.param("MAXREP", c.d.max_rep)),
+        timeout_s=c.timeout, force_limit_n=c.d.force_limit_n, torque_limit_nm=c.d.torque_limit_nm,
+        strategy=str(c.param("STRATEGY", "AUTO")).lower(), pins=pins))
 
 
 def simp_peg_in_hole(c: _Ctx):
@@ -275,55 +282,42 @@ def mult_peg_in_hole(c: _Ctx):
     _insert(c, c.held.count)
 
 
+def _press(c: _Ctx, depth: float, force: float, why: str):
+    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=force, speed_mm_s=c.mate_speed,
+           timeout_s=c.timeout, why=why)
+
+
 def push_twist(c: _Ctx):
-    fetch(c)
-    up = position(c)
     depth = insertion_depth(c)
     push = float(c.param("FORCETHR", c.d.insertion_force_n))
-    contact(c, up, push)
-    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=push, speed_mm_s=c.mate_speed,
-           timeout_s=c.timeout, why="seat")
     angle = float(c.param("ANGLE", c.target.twist_deg or c.held.twist_deg))
-    c.emit(P.Twist, obj=c.task.obj, angle_deg=angle, push_force_n=push,
-           torque_limit_nm=float(c.param("TORQTHR", c.d.torque_limit_nm)), timeout_s=c.timeout)
-    release_and_retract(c, depth, up)
-    settle(c, depth)
+
+    def mate():
+        _press(c, depth, push, "seat")
+        c.emit(P.Twist, obj=c.task.obj, angle_deg=angle, push_force_n=push,
+               torque_limit_nm=float(c.param("TORQTHR", c.d.torque_limit_nm)), timeout_s=c.timeout)
+    _fetch_and_mate(c, depth, push, mate)
 
 
 def peg_retain(c: _Ctx):
-    fetch(c)
-    up = position(c)
     depth = float(c.param("DEPTH", (c.held if c.held.kind == "hole" else c.target).depth_mm))
     force = float(c.param("FORCETHR", c.d.press_force_n))
-    contact(c, up, c.d.contact_force_n)
-    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=force, speed_mm_s=c.mate_speed,
-           timeout_s=c.timeout, why="retain")
-    release_and_retract(c, depth, up)
-    settle(c, depth)
+    _fetch_and_mate(c, depth, c.d.contact_force_n, lambda: _press(c, depth, force, "retain"))
 
 
 def screw(c: _Ctx):
-    fetch(c)
-    up = position(c)
     depth = insertion_depth(c)
     pitch = c.target.thread_pitch_mm
     push = float(c.param("FORCETHR", c.d.contact_force_n))
-    contact(c, up, push)
-    c.emit(P.Screw, obj=c.task.obj, hole_side=c.target.name, turns=depth / pitch, pitch_mm=pitch,
-           torque_nm=float(c.param("TORQTHR", c.d.screw_torque_nm)), push_force_n=push, timeout_s=c.timeout)
-    release_and_retract(c, depth, up)
-    settle(c, depth)
+    _fetch_and_mate(c, depth, push, lambda: c.emit(
+        P.Screw, obj=c.task.obj, hole_side=c.target.name, turns=depth / pitch, pitch_mm=pitch,
+        torque_nm=float(c.param("TORQTHR", c.d.screw_torque_nm)), push_force_n=push, timeout_s=c.timeout))
 
 
 def force_fit(c: _Ctx):
-    fetch(c)
-    up = position(c)
     depth = insertion_depth(c)
-    contact(c, up, c.d.contact_force_n)
-    c.emit(P.Press, direction=c.axis_in(), distance_mm=depth, force_n=float(c.param("FORCETHR", c.d.press_force_n)),
-           speed_mm_s=c.mate_speed, timeout_s=c.timeout, why="press_fit")
-    release_and_retract(c, depth, up)
-    settle(c, depth)
+    force = float(c.param("FORCETHR", c.d.press_force_n))
+    _fetch_and_mate(c, depth, c.d.contact_force_n, lambda: _press(c, depth, force, "press_fit"))
 
 
 def rmv_loc_pin(c: _Ctx):

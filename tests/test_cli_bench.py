@@ -4,19 +4,14 @@ from pathlib import Path
 
 import pytest
 
+from cli_util import run_cli
 from tal.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 PROG = str(ROOT / "programs" / "peg_in_hole.tal")
 
 
-def run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli
 
 
 def test_bench_json_shape_on_the_fast_cell(capsys):

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from cli_util import run_cli
 from tal.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -13,13 +14,7 @@ DEMO = str(ROOT / "programs" / "demo.tal")
 CELL = str(ROOT / "programs" / "cells" / "thesis.toml")
 
 
-def run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli
 
 
 def test_check_clean(capsys):

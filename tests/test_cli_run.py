@@ -5,19 +5,14 @@ from pathlib import Path
 import pytest
 
 from runtime.trace import read_trace
+from cli_util import run_cli
 from tal.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 EX = ROOT / "programs" / "examples"
 
 
-def run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli
 
 
 def _strip_wall(d):
