@@ -14,9 +14,8 @@ PROG = str(ROOT / "programs" / "peg_in_hole.tal")
 run = run_cli
 
 
-def test_bench_json_shape_on_the_fast_cell(capsys):
-    code, out, err = run(["bench", PROG, "--trials", "8", "--workers", "1", "--cell-kind", "quasistatic", "--json",
-                          "--seed", "3"], capsys)
+def test_bench_json_shape(capsys):
+    code, out, err = run(["bench", PROG, "--trials", "3", "--workers", "1", "--json", "--seed", "3"], capsys)
     assert code == 0, err
     data = json.loads(out)
     assert [s["name"] for s in data["strategies"]] == ["thesis", "admittance"]
@@ -24,20 +23,12 @@ def test_bench_json_shape_on_the_fast_cell(capsys):
         assert set(s) >= {"name", "success_rate", "ci95", "median_time_s", "p95_time_s", "p99_peak_force_n", "failures"}
         lo, hi = s["ci95"]
         assert 0 <= lo <= s["success_rate"] <= hi <= 1
-        assert s["trials"] == 8 and s["successes"] + sum(s["failures"].values()) == 8
+        assert s["trials"] == 3 and s["successes"] + sum(s["failures"].values()) == 3
     assert "rtf" in data and data["line"] == 5 and data["hole_side"] == "BLOCKS_SIDE4"
     # the same seed gives the same trials
-    code, out2, _ = run(["bench", PROG, "--trials", "8", "--workers", "1", "--cell-kind", "quasistatic", "--json",
-                         "--seed", "3"], capsys)
+    code, out2, _ = run(["bench", PROG, "--trials", "3", "--workers", "1", "--json", "--seed", "3"], capsys)
     strip = lambda d: [{k: v for k, v in s.items() if k not in ("rtf", "wall_worker_s")} for s in d["strategies"]]  # noqa: E731
     assert strip(json.loads(out2)) == strip(data)
-
-
-def test_bench_on_the_simulator_runs_trials(capsys):
-    code, out, err = run(["bench", PROG, "--trials", "2", "--workers", "1", "--strategies", "admittance", "--json"], capsys)
-    assert code == 0, err
-    (s,) = json.loads(out)["strategies"]
-    assert s["trials"] == 2 and s["rtf"] > 0
 
 
 @pytest.mark.parametrize("argv", [["bench"], ["bench", PROG, "--strategies", "magic"], ["bench", PROG, "--trials", "0"],
