@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 from tal.cli import UsageError
 from tal.cmd_common import add_program_arguments, compile_args, summary
@@ -21,6 +22,10 @@ def add_arguments(parser):
     add_backend_arguments(parser)
     parser.add_argument("--trace", metavar="FILE", help="write the run's trace here (JSON lines, flushed as written)")
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--render", metavar="FILE",
+                        help="record the simulated cell offscreen: FILE.png (six frames) or FILE.gif (an animation)")
+    parser.add_argument("--plot", metavar="FILE.png", nargs="?", const="",
+                        help="after the run, plot each insertion's forces (default file: the trace's name .png)")
 
 
 def add_backend_arguments(parser):
@@ -69,6 +74,10 @@ def main(args) -> int:
     if not comp.ok:
         print(summary(comp), file=sys.stderr)
         return 2
+    if args.render and args.backend != "sim":
+        raise UsageError("--render needs --backend sim")
+    if args.render and Path(args.render).suffix.lower() not in (".png", ".gif"):
+        raise UsageError("--render FILE must be .png or .gif")
     from runtime.cell import CellError
     from runtime.executor import Executor
     from runtime.trace import Trace
@@ -77,12 +86,17 @@ def main(args) -> int:
     except CellError as exc:
         print(f"tal run: cannot open the {args.backend} cell: {exc}", file=sys.stderr)
         return 1
+    trace_path = args.trace
+    if args.plot is not None and not trace_path:
+        import tempfile
+        trace_path = tempfile.NamedTemporaryFile(prefix="tal-run-", suffix=".jsonl", delete=False).name
     try:
-        trace = Trace(args.trace)
+        trace = Trace(trace_path)
     except OSError as exc:
-        raise UsageError(f"cannot write the trace {args.trace}: {exc.strerror}") from None
+        raise UsageError(f"cannot write the trace {trace_path}: {exc.strerror}") from None
+    recorder = _recorder(backend) if args.render else None
     with trace:
-        ex = Executor(comp.cell, backend, trace, strategy=args.strategy)
+        ex = Executor(comp.cell, backend, trace, strategy=args.strategy, on_cycle=recorder)
         blocked = ex.preflight(comp.plan)
         if blocked:
             for line, why in blocked:
@@ -95,6 +109,8 @@ def main(args) -> int:
             res = ex.run(comp.plan, on_result=echo)
         finally:
             backend.close()
+            if recorder is not None:
+                _save_render(recorder, args.render)
     if args.json:
         print(json.dumps({"ok": res.ok, "backend": backend.name, "seed": args.seed,
                           "tasks": [r.to_dict() for r in res.steps],
@@ -107,4 +123,38 @@ def main(args) -> int:
         print(f"{done}/{total} tasks ASMFREE in {res.time_s:.2f} s of cell time ({res.wall_s:.1f} s wall)"
               + (f"; {len(res.not_run)} not run after the failure" if res.not_run else "")
               + (f"; trace {args.trace}" if args.trace else ""))
+    if args.plot is not None:
+        _plot(trace_path, args.plot or (str(trace_path)[: -len(".jsonl")] if str(trace_path).endswith(".jsonl")
+                                         else str(trace_path)) + ".png")
     return 0 if res.ok else 1
+
+
+def _recorder(backend):
+    from runtime.sim.render import Recorder, RenderUnavailable
+    try:
+        return Recorder(backend.sim)
+    except RenderUnavailable as exc:
+        print(f"tal run: warning: no rendering: {exc}", file=sys.stderr)
+        return None
+
+
+def _save_render(recorder, path: str) -> None:
+    from runtime.sim.render import RenderUnavailable
+    try:
+        recorder.save(path)
+        print(f"render: {path} ({len(recorder.frames)} frames)", file=sys.stderr)
+    except (RenderUnavailable, OSError) as exc:
+        print(f"tal run: warning: no rendering: {exc}", file=sys.stderr)
+    finally:
+        recorder.close()
+
+
+def _plot(trace_path: str, out: str) -> None:
+    from tal.plots import TraceError, plot_trace
+    try:
+        for p in plot_trace(trace_path, out):
+            print(f"plot: {p}", file=sys.stderr)
+    except TraceError as exc:
+        print(f"plot: nothing drawn: {exc}", file=sys.stderr)
+    except OSError as exc:
+        print(f"plot: cannot write {out}: {exc.strerror}", file=sys.stderr)
