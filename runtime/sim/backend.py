@@ -23,6 +23,8 @@ _NOT_YET = {
     P.Flip: "the cell has no flip station in the simulator yet",
 }
 _INTERFERENCE = ("press_fit", "retain", "seat")
+SETTLE_DEG = 0.02       # a move has arrived when every joint is this close to its target
+SETTLE_MAX_S = 1.0
 
 
 class SimBackend:
@@ -78,9 +80,13 @@ class SimBackend:
             self.sim.command_joints_deg(start + a * (goal - start))
             self.sim.advance(self.cycle_s)
             self._watch(force_limit_n)
-        for _ in range(max(1, round(0.1 / self.cycle_s))):                # settle
+        # settle: until every joint is within SETTLE_DEG of its target (at most SETTLE_MAX_S), as
+        # the SIR-1's controller answers a MOVE only when its motors have arrived
+        for _ in range(max(1, round(SETTLE_MAX_S / self.cycle_s))):
             self.sim.advance(self.cycle_s)
             self._watch(force_limit_n)
+            if float(np.max(np.abs(self.sim.arm_joints_deg() - goal))) < SETTLE_DEG:
+                break
 
     def _watch(self, force_limit_n: float) -> None:
         w = self.wrench()
