@@ -274,7 +274,7 @@ class SimTrialFactory:
     def __call__(self, spec: TrialSpec):
         from runtime.sim import scenes
         sim = _sim_cell(self)
-        sim.reset()
+        sim.reset(spec.seed)                     # the trial's own sensor noise
         return scenes.peg_over_hole(sim, self.peg, self.hole_side, height_mm=self.height_mm,
                                     offset_mm=spec.offset_mm, tilt_deg=spec.tilt_deg)
 

@@ -5,34 +5,40 @@ thesis's threshold rules.
 Every cycle the servo target moves in proportion to the wrench error
 (velocity ∝ force error, a discrete admittance):
 
-* axial: track a small push F_d (0.6·Fz_th1): descend at up to the plan's
-  speed while the push is below F_d, back off when it is above;
+* axial: track a small push F_d = 0.75·Fz_th1 (6 N for the thesis's 8 N):
+  approach at the plan's speed, then descend while the push is below F_d and
+  back off when it is above;
 * lateral: move along the lateral force on the peg, driving Fx, Fy to zero -
   the peg follows the chamfer and centres in the bore;
-* tilt: turn about the tip along the moment on the peg, driving Mx, My to
-  zero once the peg is in the bore - the active form of an RCC's compliance
-  centre at the tip, which is what keeps the tilt under Whitney's C/μ;
+* tilt: turn about the tip along the moment on the peg, driving it to zero -
+  the active form of an RCC's compliance centre at the tip, which is what
+  keeps the tilt under Whitney's C/μ.  At the entrance the push sits on the
+  rim, a lever r from the tip; that moment says where the rim touches, not how
+  the peg leans, so there the moment is taken about the rim contact instead
+  (see _alignment_moment);
 * search: a peg that lands on the top face beside the chamfer stalls at depth
-  ~0 with its rim carrying the push; the moment then says where the rim
-  touches (M = r × F), so the hole is the other way: slide that way, light,
-  and fall back to a spiral if that finds nothing;
-* wedge relief: a stall inside the bore with the push at F_d means a
-  two-point wedge; back off a little with the push relieved so the compliance
-  can re-align, then go on.  Too many reliefs without progress: "wedge" (or
-  "jam" when the lateral force stays up).
+  ~0 with its rim carrying the push; the moment (M = r × F) says where the rim
+  touches, so the hole is the other way: slide that way with a light push,
+  and spiral if that finds nothing;
+* wedge relief: a stall in the bore with the push at F_d is a wedge; back off
+  a little with the push relieved so the compliance can re-align, then go
+  on.  Too many reliefs without progress: "wedge" (or "jam" when the lateral
+  force stays up).
 
-Gains from the geometry and the stiffness (explained once, used below):
-the arm meets the hole at 15-100 N/mm (a soft geared arm; a stiff one at the
-top of that range).  A per-cycle admittance step g·ΔF against a stiffness k
-changes the force by g·k·ΔF, so g·k must stay below 1 for a monotone, stable
-loop; with g = 0.5/k_max the loop gain is 0.5 on the stiffest arm and the
-force settles in a few cycles, slower on softer arms.  The radial clearance
-(D - d)/2 = 16.5 µm is far smaller than a cycle's step, so in the bore the
-lateral loop only unloads the walls; the chamfer (1 mm) is what it has to
-cross, at a few mm/s.  Whitney's two-point contact comes at l = (D - d)/θ
-(1.9 mm for 1°), so a 1° tilt must be aligned within about 2 mm of
-engagement: the descent slows while the moment is large (speed / (1 +
-|M|/M_ref)) so the tilt loop (up to 5 °/s) keeps ahead.
+Gains from the geometry and the stiffness: the arm meets the hole at 15-50
+N/mm (the sim's servo arm; a soft geared arm of the thesis's kind).  A
+per-cycle admittance step g·ΔF against a stiffness k changes the force by
+g·k·ΔF, so g·k must stay below 1 for a monotone, stable loop; with g = 0.5/k_max
+the loop gain is 0.5 on the stiffest arm and the force settles in a few
+cycles, slower on softer arms.  The radial clearance (D - d)/2 = 16.5 µm is far
+smaller than a cycle's step, so in the bore the lateral loop only unloads the
+walls; the chamfer (1 mm) is what it has to cross, at a few mm/s.  Whitney's
+two-point contact comes at l = (D - d)/θ (1.9 mm for 1°), so a 1° tilt must be
+aligned within about 2 mm of engagement: the descent slows while the moment
+is large (speed / (1 + |M|/M_ref)) so the tilt loop (up to 5 °/s) keeps ahead.
+
+The peg diameter and the chamfer come from the parameters' peg_d_mm and
+chamfer_mm when the plan carries them, else the thesis parts' (params.py).
 """
 from __future__ import annotations
 
@@ -57,6 +63,11 @@ class AdmittanceGains:
     loop_gain: float = 0.5              # g·k on the stiffest arm
     push_ratio: float = 0.75            # F_d = push_ratio · Fz_th1
     contact_n: float = 1.0              # first contact
+    # The plan's speed is a guarded-motion speed: it bounds the approach into
+    # an unknown first contact.  In contact the admittance loop bounds the
+    # force itself - at most k·v·dt above F_d per cycle of latency, 2 N at
+    # 50 N/mm and 10 mm/s - so the peg may slide at up to this speed.
+    contact_speed_mm_s: float = 10.0
     lateral_speed_mm_s: float = 5.0
     tilt_speed_deg_s: float = 5.0
     back_speed_mm_s: float = 5.0        # fastest retreat when pushed too hard
@@ -143,7 +154,7 @@ class _Run:
         g, dt = self.g, self.dt
         push = -w[2]
         m = float(np.hypot(w[3], w[4]))
-        v_down = self.v / (1.0 + m / g.moment_ref_nm)
+        v_down = max(self.v, g.contact_speed_mm_s) / (1.0 + m / g.moment_ref_nm)
         dz = -float(np.clip(self.gz * (f_d - push), -g.back_speed_mm_s * dt, v_down * dt))
         dz = max(dz, -(self.p.depth_mm - depth))
         f = -w[:2]                                   # lateral force on the peg
@@ -187,11 +198,6 @@ class _Run:
         progress = h[-1][0] - h[0][0]
         pushing = min(ph for _, ph in h) >= 0.8 * self.f_d
         return pushing and progress < self.g.stall_mm
-
-    def _lever_mm(self, w: np.ndarray) -> float:
-        """Lever of the push about the tip (|M| / Fz), mm."""
-        push = -w[2]
-        return 1000.0 * float(np.hypot(w[3], w[4])) / push if push > 0.1 else 0.0
 
     def _relieve(self, w: np.ndarray) -> None:
         """Back off a little, push relieved, compliance on; count it."""
