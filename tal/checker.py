@@ -30,6 +30,8 @@ class Task:
     params: dict            # constraint name -> value (float, int or str), only those given
     line: int
     source: str
+    span: Span | None = None        # the whole instruction
+    asm_span: Span | None = None    # its assembly side
 
 
 @dataclass
@@ -129,7 +131,7 @@ class Checker:
         if len(self.diags) > before or not (spec and obj and side and asm):
             return None
         return Task(verb, obj.name, side.name, relation, asm.name, modifier, params, ins.line,
-                    _source(self.lines, ins))
+                    _source(self.lines, ins), ins.span, ins.asm_side.span)
 
     # ------------------------------------------------------------------
     def _side(self, word, owner: str | None, what: str) -> Side | None:

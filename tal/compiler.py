@@ -98,7 +98,7 @@ def compile_text(text: str, file: str, cell_override: str | None = None, cell: C
         comp.diagnostics.extend(pdiags)
         if check_reach and comp.plan is not None:
             from tal.reach import reach_diagnostics
-            comp.diagnostics.extend(reach_diagnostics(cell, comp.plan))
+            comp.diagnostics.extend(reach_diagnostics(cell, comp.plan, {t.line: t.span for t in comp.tasks}))
     return comp
 
 

@@ -18,14 +18,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from runtime import geometry, mechanics, plan as P
+from runtime import footprint, geometry, mechanics, plan as P
 from runtime.cellmodel import Cell, Side
 from tal.checker import Task, standout_mm
 from tal.diagnostics import Diagnostic, Span
 
 
 class PlanningError(Exception):
-    pass
+    def __init__(self, message: str, at_side: bool = False):
+        super().__init__(message)
+        self.at_side = at_side      # the fault is where the part goes (point at the assembly side)
 
 
 @dataclass
@@ -394,6 +396,9 @@ def rmv_temp_sup(c: _Ctx):
     _take_away(c, c.approach_mm())
 
 
+REMOVALS = ("RMV_LOC_PIN", "RMV_TEMP_SUP")
+CLEARANCE_TOL_MM = 0.05     # parts may touch (a sheet resting on a support), not interpenetrate
+
 EXPANSIONS = {
     "SIMP_PEG_IN_HOLE": simp_peg_in_hole,
     "PUSH_TWIST": push_twist,
@@ -423,6 +428,9 @@ class Planner:
     def __init__(self, cell: Cell):
         self.cell = cell
         self.world = initial_world(cell)
+        # the parts standing in the cell now (not on the conveyor, not carried away)
+        self.placed = {n for n, o in cell.objects.items() if o.location.kind in ("fixed", "assembled")}
+        self._overlaps: dict = {}
         self._poses: dict = {}
         # An expansion depends only on the task (less its line) and where its two parts are, so a
         # task that comes again in the same situation is expanded once (long programs repeat a lot).
@@ -448,7 +456,27 @@ class Planner:
         else:
             prims = tuple(_relined(p, t.line) for p in hit[0])
             world.poses[t.obj] = hit[1]
+        if t.verb in REMOVALS:
+            self.placed.discard(t.obj)
+        else:
+            self._clearance(t, host)
+            self.placed.add(t.obj)
         return P.Step(t.line, t.source, prims)
+
+    def _clearance(self, t: Task, host: str):
+        """The part where the task leaves it must not overlap any other part standing in the cell."""
+        cell, poses = self.cell, self.world.poses
+        me = cell.objects[t.obj]
+        for other in sorted(self.placed - {t.obj, host}):
+            # parts already nested in one another (a pin in its hole) are not compared again
+            if cell.objects[other].location.kind == "assembled" and cell.sides[cell.objects[other].location.assembled_in].obj == t.obj:
+                continue
+            key = (t.obj, other, poses[t.obj].tobytes(), poses[other].tobytes())
+            depth = self._overlaps.get(key)
+            if depth is None:
+                depth = self._overlaps[key] = footprint.overlap_mm(me, poses[t.obj], cell.objects[other], poses[other])
+            if depth > CLEARANCE_TOL_MM:
+                raise PlanningError(f"{t.obj} at {t.asm_side} would overlap {other} by {depth:.1f} mm", at_side=True)
 
 
 def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, list[Diagnostic]]:
@@ -458,8 +486,14 @@ def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str) -> tuple[P.Plan, l
         try:
             steps.append(planner.plan(t))
         except PlanningError as exc:
-            diags.append(Diagnostic(str(exc).rsplit(" (line", 1)[0], Span.point(t.line, 1)))
+            diags.append(planning_diagnostic(exc, t))
     return P.Plan(cell.name, cell_path, tuple(steps)), diags
+
+
+def planning_diagnostic(exc: PlanningError, t: Task) -> Diagnostic:
+    span = (t.asm_span if exc.at_side else t.span) or Span.point(t.line, 1)
+    return Diagnostic(str(exc).rsplit(" (line", 1)[0], span,
+                      "choose another side, or take the other part away first" if exc.at_side else None)
 
 
 def _relined(p: P.Primitive, line: int) -> P.Primitive:

@@ -41,7 +41,9 @@ def poses_of(plan: P.Plan):
             yield prim.line, prim.KIND.lower(), (round(x + dx * dist, 3), round(y + dy * dist, 3), round(z + dz * dist, 3), roll, pitch)
 
 
-def reach_diagnostics(cell: Cell, plan: P.Plan) -> list[Diagnostic]:
+def reach_diagnostics(cell: Cell, plan: P.Plan, spans: dict | None = None) -> list[Diagnostic]:
+    """Diagnostics for unreachable poses; `spans` maps a line to its instruction's span (for the caret)."""
+    spans = spans or {}
     model = _model()
     if model is None:
         return []
@@ -62,6 +64,6 @@ def reach_diagnostics(cell: Cell, plan: P.Plan) -> list[Diagnostic]:
             seen.add(line)
             x, y, z, roll, pitch = pose
             diags.append(Diagnostic(f"the SIR-1 cannot reach the {why} pose ({x:.1f}, {y:.1f}, {z:.1f} mm, roll {roll:.1f}°, "
-                                    f"pitch {pitch:.1f}°): {exc}", Span.point(line, 1),
+                                    f"pitch {pitch:.1f}°): {exc}", spans.get(line) or Span.point(line, 1),
                                     "move the part or the fixture in the cell model within the arm's reach"))
     return diags

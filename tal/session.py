@@ -33,7 +33,7 @@ from runtime.trace import Trace
 from tal.checker import Checker, Task
 from tal.diagnostics import Diagnostic, Span, sort_key
 from tal.parser import parse
-from tal.planner import Planner, PlanningError
+from tal.planner import Planner, PlanningError, planning_diagnostic
 from tal.reach import reach_diagnostics
 
 FILE_LABEL = "<repl>"
@@ -163,10 +163,10 @@ class Session:
         try:
             step = self.planner.plan(task)
         except PlanningError as exc:
-            out.diagnostics = [Diagnostic(str(exc).rsplit(" (line", 1)[0], out.verb_span)]
+            out.diagnostics = [planning_diagnostic(exc, task)]
             return out, None
         out.step = step
-        reach = reach_diagnostics(self.cell, P.Plan(self.cell.name, self.cell.path, (step,)))
+        reach = reach_diagnostics(self.cell, P.Plan(self.cell.name, self.cell.path, (step,)), {task.line: task.span})
         if reach:
             out.diagnostics = reach
             return out, None
