@@ -4,6 +4,11 @@
     tal emulate --transport tcp --json  socket://127.0.0.1:PORT URLs, one JSON line
     tal emulate --fault R:garble --fault DATA:frozen:count=0
     tal emulate --measure               commands/s and readings/s at 9600 and 38400 baud
+    tal emulate --measure-control       the serial backend's control cycles/s (arm 9600,
+                                        sensor 9600 and 38400) against the lines' bound
+    tal emulate --world sim --cell programs/cells/thesis.toml --seed 3 --link-dir /tmp/cell
+                                        the MuJoCo cell behind the lines, and a third
+                                        line, the conveyor's REQ/GNT (link DIR/present)
 
 Fault specs are CMD:KIND[:count=N,after=N,s=SECONDS]; see runtime.emulators.faults.
 """
@@ -17,7 +22,7 @@ import sys
 import threading
 
 HELP = "serve emulated SIR-1 and FS6-120A devices"
-DEVICE_NAMES = {"arm": "SIR-1", "sensor": "FS6-120A"}
+DEVICE_NAMES = {"arm": "SIR-1", "sensor": "FS6-120A", "presenter": "REQ/GNT"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,10 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="inject a fault, e.g. R:garble, M:delay:s=0.5, DATA:frozen:count=0 (repeatable)")
     from runtime.emulators.world import WORLDS
     parser.add_argument("--world", choices=sorted(WORLDS), default="kinematic",
-                        help="what the devices see (kinematic: step counters, zero wrench)")
+                        help="what the devices see (kinematic: step counters, zero wrench; "
+                             "sim: the MuJoCo cell of --cell, with the conveyor's presenter line)")
+    parser.add_argument("--cell", metavar="PATH", help="with --world sim: the cell model (TOML)")
+    parser.add_argument("--presenter-port", type=int, default=None, metavar="PORT",
+                        help="TCP port of the presenter line (with --world sim --transport tcp)")
     parser.add_argument("--noise", type=float, default=0.5, metavar="COUNTS",
                         help="sensor noise, standard deviation in counts of 0.1 N / 0.002 N·m (default 0.5)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the sensor noise (and of the sim world's scatter and vision error)")
     parser.add_argument("--link-dir", metavar="DIR",
                         help="with ptys: keep symlinks DIR/sir1 and DIR/fs6 to the current pty paths")
     parser.add_argument("--no-host-mode", action="store_true",
@@ -47,8 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON line instead of text")
     parser.add_argument("--measure", action="store_true",
                         help="measure commands/s and readings/s at 9600 and 38400 baud, then exit")
+    parser.add_argument("--measure-control", action="store_true",
+                        help="measure the serial backend's control cycles/s with the arm at 9600 baud and "
+                             "the sensor at 9600 and 38400, then exit")
     parser.add_argument("--seconds", type=float, default=2.0,
-                        help="with --measure: seconds per measurement (default 2)")
+                        help="with --measure/--measure-control: seconds per measurement (default 2)")
 
 
 def _usage(message: str):
@@ -60,13 +73,22 @@ def _check(args) -> list:
     from runtime.devices.astek_protocol import BAUD_RATE_CODE
     from runtime.emulators.faults import parse_fault
 
-    if args.transport != "tcp" and (args.arm_port is not None or args.sensor_port is not None):
-        raise _usage("--arm-port/--sensor-port need --transport tcp")
-    for port in (args.arm_port, args.sensor_port):
-        if port is not None and not 0 <= port <= 65535:
+    ports = [p for p in (args.arm_port, args.sensor_port, args.presenter_port) if p is not None]
+    if args.transport != "tcp" and ports:
+        raise _usage("--arm-port/--sensor-port/--presenter-port need --transport tcp")
+    for port in ports:
+        if not 0 <= port <= 65535:
             raise _usage(f"port {port} is not 0..65535")
-    if args.arm_port is not None and args.arm_port == args.sensor_port and args.arm_port != 0:
-        raise _usage("the two devices need different ports")
+    chosen = [p for p in ports if p != 0]
+    if len(set(chosen)) != len(chosen):
+        raise _usage("the devices need different ports")
+    if args.world == "sim":
+        if not args.cell:
+            raise _usage("--world sim needs --cell PATH (the cell model)")
+        if not os.path.isfile(args.cell):
+            raise _usage(f"no such cell model file: {args.cell}")
+    elif args.cell or args.presenter_port is not None:
+        raise _usage("--cell and --presenter-port are for --world sim")
     for baud in (args.arm_baud, args.sensor_baud):
         if baud not in BAUD_RATE_CODE:
             raise _usage(f"baud {baud} is not one of {', '.join(map(str, sorted(BAUD_RATE_CODE)))}")
@@ -96,13 +118,29 @@ def _measure(args) -> int:
     return 0
 
 
+def _measure_control(args) -> int:
+    from runtime.emulators.control_rate import format_control, measure_control
+
+    rows = [measure_control(9600, baud, seconds=args.seconds) for baud in (9600, 38400)]
+    print(json.dumps({"measure_control": rows}) if args.json else format_control(rows))
+    return 0
+
+
 def main(args) -> int:
     faults = _check(args)
     if args.measure:
         return _measure(args)
+    if args.measure_control:
+        return _measure_control(args)
 
     from runtime.emulators.cell import EmulatedCell
     from runtime.emulators.world import make_world
+
+    try:
+        world = make_world(args.world, **({"cell": args.cell, "seed": args.seed} if args.world == "sim" else {}))
+    except Exception as exc:  # noqa: BLE001 - a bad cell model is the user's input, not a bug
+        print(f"tal emulate: error: cannot build the {args.world} world: {exc}", file=sys.stderr)
+        return 1
 
     out_lock = threading.Lock()
 
@@ -117,14 +155,16 @@ def main(args) -> int:
             say(f"{name:<7} {DEVICE_NAMES[name]:<9} now at {url}")
 
     try:
-        cell = EmulatedCell(transport=args.transport, world=make_world(args.world),
+        cell = EmulatedCell(transport=args.transport, world=world,
                             arm_baud=args.arm_baud, sensor_baud=args.sensor_baud,
                             byte_timing=not args.no_byte_timing, faults=faults,
                             arm_port=args.arm_port or 0, sensor_port=args.sensor_port or 0,
                             noise_counts=args.noise, seed=args.seed, link_dir=args.link_dir,
                             on_url_change=url_changed,
-                            arm_options={"host_mode": not args.no_host_mode})
+                            arm_options={"host_mode": not args.no_host_mode},
+                            presenter_port=args.presenter_port or 0)
     except OSError as exc:
+        world.close()
         print(f"tal emulate: error: cannot serve the devices: {exc}", file=sys.stderr)
         return 1
 

@@ -3,9 +3,15 @@
 Readings come from the sensor's ASCII output (EO 1 1), which streams one
 record per sample. read_wrench() returns the newest record completed while
 it runs, so back-to-back calls follow the stream at the line's own pace and
-a reading is never older than about one record's line time. If more than two
-records are waiting (the caller fell behind, and a tty keeps the OLDEST bytes
-when its buffer fills), they are dropped and the next record is awaited.
+a reading is never older than about one record's line time; but an older
+record of the same batch that is over-range is returned instead, so a load
+beyond range between two calls is never skipped. If more than two
+records are waiting and they fill half of TTY_BUFFER_BYTES or more (the
+caller fell behind, and a tty keeps the OLDEST bytes when its buffer fills),
+they are dropped and the next record is awaited; a smaller backlog cannot
+have lost anything, so its newest complete record is the sensor's latest and
+is returned at once (a control loop whose cycle is a few records long does
+not wait for one more).
 
 Every other command is sent with the output inhibited (IO), like the
 thesis's Appendix F functions. All of them are idempotent, so each is retried
@@ -34,6 +40,7 @@ from .serial_line import SerialLine, tag
 
 log = logging.getLogger(__name__)
 DEVICE = "FS6-120A"
+TTY_BUFFER_BYTES = 1024      # what an input buffer surely holds (Linux: 4096)
 AXIS_CODE = {"X": 1, "Y": 2, "Z": 3}
 LIMIT_CODE = {"FX": 1, "FY": 2, "FZ": 3, "MX": 4, "MY": 5, "MZ": 6}
 
@@ -177,8 +184,8 @@ class AstekDriver:
         line = self._line
         deadline = line.deadline(2 * p.RECORD_LENGTH, extra_s=1.0 / p.MAX_DATA_RATE_HZ)
         line.pump("DATA")
-        if line.buffered() > 2 * p.RECORD_LENGTH:     # fallen behind: what waits may be old
-            line.clear_buffer()
+        if line.buffered() > max(2 * p.RECORD_LENGTH, TTY_BUFFER_BYTES // 2):
+            line.clear_buffer()                       # fallen behind: what waits may be old
             self._tail = True
         bad, last = 0, None
         while True:
@@ -186,11 +193,20 @@ class AstekDriver:
             if self._tail and segments:
                 segments.pop(0)
                 self._tail = False
+            newest = None
             for seg in reversed(segments):           # newest first
                 try:
-                    return p.parse_record(seg[:-len(p.EOL)])
+                    record = p.parse_record(seg[:-len(p.EOL)])
                 except ProtocolError as exc:
                     bad, last = bad + 1, exc
+                    continue
+                if newest is None:
+                    newest = record
+                if _over_range(record):              # an older record beyond range is not skipped
+                    newest = record
+                    break
+            if newest is not None:
+                return newest
             if last is not None and bad > self.retries:
                 raise tag(last, DEVICE, "DATA")
             if time.monotonic() >= deadline:
@@ -206,8 +222,7 @@ class AstekDriver:
             return self._next_record()
         reading = self._retrying("DATA", once)
         self._check_stale(reading, arm_moving)
-        counts = p.quantize(reading.wrench)
-        if reading.over_limit or any(abs(c) >= p.FULL_SCALE_COUNTS for c in counts):
+        if _over_range(reading):
             raise LimitExceeded(f"over-range reading {tuple(reading.wrench)}", value=reading.wrench,
                                 device=DEVICE, command="DATA")
         return reading.wrench
@@ -327,6 +342,11 @@ class AstekDriver:
             return self.display_rate()[1]
         except (DeviceTimeout, ProtocolError):
             return None
+
+
+def _over_range(reading: p.Reading) -> bool:
+    """Flagged beyond a CL limit, or saturated at full scale."""
+    return reading.over_limit or any(abs(c) >= p.FULL_SCALE_COUNTS for c in p.quantize(reading.wrench))
 
 
 def _parse(fn, reply: bytes, key: str):

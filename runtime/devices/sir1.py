@@ -135,16 +135,24 @@ class Sir1Driver:
         """Absolute encoder counts (B, S, E, P, R, G)."""
         return self._read_checked()[0]
 
-    def move_steps(self, delta: Sequence[int]) -> tuple[int, ...]:
+    def move_steps(self, delta: Sequence[int], start: Sequence[int] | None = None) -> tuple[int, ...]:
         """Move by relative steps; return the confirmed absolute position.
 
         The start position is read first: it is what a lost acknowledgement
-        is judged against. A target beyond the software limits is refused
-        here, before anything is sent (the controller would refuse it too).
+        is judged against. A caller that knows it (a control loop that has
+        just commanded it) passes `start` and saves the READ exchange, which
+        is most of a servo cycle's line time. A target beyond the software
+        limits is refused here, before anything is sent (the controller
+        would refuse it too).
         """
         delta = tuple(delta)
         data = p.encode_move(delta)               # validates the counts
-        start, raw = self._read_checked()
+        if start is None:
+            start, raw = self._read_checked()
+        else:
+            start, raw = tuple(int(v) for v in start), None
+            if len(start) != len(delta):
+                raise ValueError(f"MOVE: start needs {len(delta)} counts: {start!r}")
         target = tuple(s + d for s, d in zip(start, delta))
         k = p.check_limits(target, self.limits)
         if k:
@@ -158,7 +166,7 @@ class Sir1Driver:
             raise
         except (DeviceTimeout, ProtocolError) as exc:
             self._confirm_by_position(exc, "M", start, target, bound)
-        self._stale_guard = raw if any(delta) else None
+        self._stale_guard = raw if any(delta) and raw is not None else None
         return target
 
     def _confirm_by_position(self, exc: DeviceError, key: str, start, target, bound: float) -> None:

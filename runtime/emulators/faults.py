@@ -1,9 +1,10 @@
 """Fault injection for the emulated devices, one spec per command.
 
-A FaultSpec names a command (a key of sir1_protocol.COMMAND_KEYS or
-astek_protocol.COMMAND_KEYS: "ESC", "M", "R", ..., "EO", "DF", ..., plus
-"BANNER" for the sensor's empty-line banner and "DATA" for its force records)
-and what goes wrong with the device's reply to it:
+A FaultSpec names a command (a key of sir1_protocol.COMMAND_KEYS,
+astek_protocol.COMMAND_KEYS or presenter_protocol.COMMAND_KEYS: "ESC", "M",
+"R", ..., "EO", "DF", ..., "REQ", plus "BANNER" for the sensor's empty-line
+banner and "DATA" for its force records) and what goes wrong with the
+device's reply to it:
 
     lost        the command never reaches the device: not executed, no reply
                 (DATA: the record is not sent)
@@ -29,11 +30,12 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass, field
 
-from runtime.devices import astek_protocol, sir1_protocol
+from runtime.devices import astek_protocol, presenter_protocol, sir1_protocol
 
 KINDS = ("lost", "noreply", "delay", "garble", "truncate", "extra", "disconnect", "frozen", "overlimit")
 DEVICE_OF = {**{k: "arm" for k in sir1_protocol.COMMAND_KEYS},
-             **{k: "sensor" for k in astek_protocol.COMMAND_KEYS}}
+             **{k: "sensor" for k in astek_protocol.COMMAND_KEYS},
+             **{k: "presenter" for k in presenter_protocol.COMMAND_KEYS}}
 # where the content faults mean something; elsewhere they leave the reply alone
 CONTENT_FAULTS = {"frozen": {"R", "DATA"}, "overlimit": {"M", "R", "DATA"}}
 JUNK = b"\xff\x00#"

@@ -18,6 +18,18 @@ contact forces:
                                 quantization and noise (the sensor adds those)
     close()                     release resources
 
+and two optional ones:
+
+    present(obj)                the object presentation system (§6): bring the
+                                part to the end of the conveyor and return its
+                                located pose (x, y, z mm, roll, pitch, yaw deg)
+                                in {B}; a world without a conveyor raises
+                                NotImplementedError, a part it cannot present
+                                ValueError (the presenter answers NAK)
+    tick_s                      how often the world wants to be stepped when
+                                nobody asks (0: only on queries); a physics
+                                world keeps running between commands
+
 The emulators call a World only through SharedWorld, which holds one lock
 for both devices and steps the world to the present before every query, so
 implementations need not be thread-safe and always answer "now".
@@ -55,6 +67,11 @@ class World(ABC):
 
     def close(self) -> None:
         pass
+
+    tick_s = 0.0
+
+    def present(self, obj: str) -> tuple[float, ...]:
+        raise NotImplementedError("this world has no conveyor")
 
 
 class KinematicWorld(World):
@@ -101,6 +118,18 @@ class KinematicWorld(World):
     def arm_moving(self) -> bool:
         return self.t < self._end
 
+    def motor_moving(self, i: int) -> bool:
+        t0, s0, target, rate = self._seg[i]
+        return target != s0 and self.t < t0 + abs(target - s0) / rate
+
+    def stop_motor(self, i: int) -> None:
+        """Motor i stops where it is now (a gripper closing on a part stalls there);
+        the move ends when the other motors are done."""
+        now = self._at(i)
+        self._seg[i] = (self.t, now, now, 1.0)
+        ends = [t0 + abs(target - s0) / rate for t0, s0, target, rate in self._seg if target != s0]
+        self._end = min(self._end, max(ends, default=self.t))
+
     def wrench(self) -> tuple[float, ...]:
         return tuple(float(v) for v in self._wrench(self.t, self.arm_steps()))
 
@@ -138,6 +167,9 @@ class SharedWorld:
     def wrench(self) -> tuple[float, ...]:
         return self._call("wrench")
 
+    def present(self, obj: str) -> tuple[float, ...]:
+        return self._call("present", obj)
+
     def close(self) -> None:
         with self.lock:
             self.world.close()
@@ -145,7 +177,8 @@ class SharedWorld:
 
 # `tal emulate --world NAME`: "module:Class", imported only when chosen, so a
 # MuJoCo world can be listed here without `tal emulate` importing MuJoCo.
-WORLDS = {"kinematic": "runtime.emulators.world:KinematicWorld"}
+WORLDS = {"kinematic": "runtime.emulators.world:KinematicWorld",
+          "sim": "runtime.emulators.sim_world:SimWorld"}
 
 
 def make_world(name: str, **kw) -> World:

@@ -1,0 +1,524 @@
+"""The serial cell behind the executor's Cell interface (runtime/cell.py): the
+SIR-1 on one line, the FS6-120A on another, and optionally the object
+presentation system of §6 on a third (runtime.devices.presenter).
+
+    cell = SerialBackend(model, arm_url="/dev/ttyS0", sensor_url="/dev/ttyS1")
+
+It behaves as runtime.sim.backend.SimBackend does, over the lines:
+
+* Opening: the SIR-1 in host mode (ESC; every motor must report working),
+  its position read; the FS6-120A's banner (looked for at every line speed,
+  an earlier run may have switched it), then CR to `sensor_baud` (38400 by
+  default, the fastest the sensor has: the control loop is paced by its
+  records), RF, RB, and its ASCII output (EO 1 1) streaming; the gripper
+  opened to the robot model's open count (Appendix G's `griper.exe 250`).
+* Time is a monotonic wall clock from the opening.
+* The arm is commanded in whole motor steps. The backend keeps the absolute
+  steps it has commanded (confirmed by the controller's '?') and sends
+  relative MOVEs from them, without a READ before each (the driver's
+  move_steps(start=...)); the position is read back and compared at the
+  start of every free motion and of every mating, so a lost step or a moved
+  arm stops the task instead of being driven on. wrist() is the commanded
+  steps through FK.
+* Every joint target is checked with the robot model (IK, joint ranges, step
+  limits) before it is sent: SafetyStop("joint_limit"), as the simulator.
+* move_wrist: the SIR-1 has no stop command and answers '?' only when a
+  MOVE is done, so a free motion is split into MOVEs of at most
+  `max_unsensed_mm` (3 mm) of gripper travel along the joint-interpolated
+  path, and the sensor is read after each: |F| beyond force_limit_n stops
+  the motion with SafetyStop("collision"). The travel the host cannot see is
+  therefore bounded by one segment plus what the arm covers during the
+  newest record's age (at most two record times: 2 x 45 bytes at the
+  sensor's baud, 23 ms at 38400 = 2.3 mm at 100 mm/s). The controller's
+  speed level is chosen so the segment is not faster than asked.
+* servo_wrist (one control cycle): one small relative MOVE (whole steps, the
+  fine-motion resolution of §5.3.2; nothing is sent when the target rounds
+  to the same steps) and one sensor reading, the newest record the stream
+  has completed. Cycles are paced to `cycle_s`, what the two lines allow
+  (see cycle_time()), so the speeds the planner asks for hold.
+* wrench(): this cycle's reading in {S} axes after RB; over-range ->
+  SafetyStop("force_limit"), a frozen, silent or garbled sensor ->
+  SafetyStop("stale_sensor"), a vanished line -> SafetyStop("device").
+* grasp: the gripper is closed to 0 and its count read back. Fully closed
+  (within GRIP_EMPTY_STEPS of 0) means nothing was between the fingers:
+  OBJFAIL. release opens it again. (The emulated sim world stalls the
+  fingers on the part: runtime.emulators.sim_world.)
+* request: REQ(OBJNAME) -> GNT(POSOBJ) over the presenter line. Without
+  one (`presenter_url` None and no `present` link beside an emulator's
+  `sir1` link), the cell model's nominal pose: the operator puts the part
+  where the model says, as on the thesis's cell.
+* dwell sleeps, carry_away does nothing (the real conveyor takes the part).
+
+A device that does not answer, answers garbage or disappears ends the task
+with CellError / SafetyStop naming the device and what it did; the line is
+then marked failed and every later call on it fails at once, so a run ends
+within the drivers' deadlines (a few seconds), never hangs.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+from runtime import geometry as G
+from runtime import plan as P
+from runtime.cell import CellError, SafetyStop
+from runtime.robots.sir1 import Unreachable, default_model
+
+from . import astek_protocol as ap
+from . import sir1_protocol as sp
+from .astek import AstekDriver
+from .errors import DeviceDisconnected, DeviceError, DeviceTimeout, LimitExceeded, ProtocolError, StaleData
+from .presenter import PresenterDriver
+from .presenter_protocol import Refusal
+from .sir1 import Sir1Driver
+
+# What this backend does not do (yet), the same refusals as the simulator's.
+_NOT_YET = {
+    P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
+    P.Screw: "screwing is not implemented on the serial cell yet",
+    P.Flip: "the cell has no flip station yet",
+}
+_INTERFERENCE = ("press_fit", "retain", "seat")
+
+SERVO_LEVEL = 7              # fine moves of a few steps: as fast as the motors go
+MAX_UNSENSED_MM = 3.0        # gripper travel per free-motion MOVE, between two readings
+SETTLE_S = 0.1               # readings after a free motion, while the arm settles (as SimBackend)
+GRIP_EMPTY_STEPS = 2         # a gripper this near fully closed holds nothing
+GRIP_POINT_MM = 100.0        # a held part's far end from the wrist, for the travel of a turn
+SERVO_MOVE_BYTES = 15        # a typical servo MOVE, "M 1,-3,2,1,,\r\n", and its '?'
+SERVO_MOTION_S = 0.005       # the few steps it drives
+CYCLE_MARGIN = 1.15          # drivers' and OS overheads on top of the line times
+PRESENT_LINK, ARM_LINK = "present", "sir1"
+
+
+def cycle_time(arm_baud: int, sensor_baud: int) -> float:
+    """The control period the two lines allow: a servo MOVE on the arm's line
+    overlaps the records streaming on the sensor's, so a cycle is the longer
+    of the two (bytes x 10 / baud), plus the motion and a margin."""
+    record = ap.RECORD_LENGTH * 10 / sensor_baud
+    move = SERVO_MOVE_BYTES * 10 / arm_baud + SERVO_MOTION_S
+    return max(record, move, 1.0 / ap.MAX_DATA_RATE_HZ) * CYCLE_MARGIN
+
+
+def presenter_beside(arm_url: str) -> str | None:
+    """`tal emulate --link-dir DIR` keeps DIR/sir1, DIR/fs6 and DIR/present:
+    the presenter line beside an arm link named sir1, if there is one."""
+    if os.path.basename(arm_url) != ARM_LINK or "://" in arm_url:
+        return None
+    path = os.path.join(os.path.dirname(arm_url), PRESENT_LINK)
+    return path if os.path.exists(path) else None
+
+
+class SerialBackend:
+    name = "serial"
+
+    def __init__(self, model, arm_url: str, sensor_url: str, presenter_url: str | None = None, *,
+                 arm_baud: int = 9600, sensor_baud: int = 9600, sensor_rate: int | None = 38400,
+                 timeout_s: float = 1.0, max_unsensed_mm: float = MAX_UNSENSED_MM, robot=None):
+        """arm_baud, sensor_baud: the lines' speeds at opening (the FS6-120A is
+        also looked for at the others); sensor_rate: switch the sensor's line to
+        this speed with CR (None: leave it)."""
+        self.model = model
+        self.robot = robot or default_model()
+        self.force_range_n = model.sensor.force_range_n
+        self.torque_range_nm = model.sensor.torque_range_nm
+        self.max_unsensed_mm = float(max_unsensed_mm)
+        self._t0 = time.monotonic()
+        self._dead: dict[str, str] = {}
+        self._level: int | None = None
+        self._reading: np.ndarray | None = None
+        self._reading_cf_z = 0              # the CF Z the reading was taken with (mm)
+        self._fresh = False
+        self._cf_z = 0
+        self._t_cycle = 0.0
+        self.cycles = 0                     # servo cycles run, for the rate measurement
+        self.arm = Sir1Driver(arm_url, baud=arm_baud, timeout_s=timeout_s)
+        self.fs = AstekDriver(sensor_url, baud=sensor_baud, timeout_s=timeout_s, autobaud=True)
+        url = presenter_url if presenter_url is not None else presenter_beside(arm_url)
+        self.presenter = PresenterDriver(url) if url else None
+        self.presenter_url = url
+        try:
+            self._open(sensor_rate)
+        except DeviceError as exc:
+            self.close()
+            raise CellError(_describe(exc)) from None
+        except CellError:
+            self.close()
+            raise
+        self.cycle_s = cycle_time(self.arm.baud, self.fs.baud)
+
+    # ------------------------------------------------------------ opening
+    def _open(self, sensor_rate: int | None) -> None:
+        self.arm.open()
+        status = self.arm.enter_host_mode()
+        if not status.arm_ok:
+            bad = [n for a, n in zip(sp.JOINTS, sp.JOINT_NAMES) if a not in status.working]
+            raise CellError(f"SIR-1: motor(s) {', '.join(bad)} report not working (status 0x{status.byte:02X})")
+        self._steps = tuple(self.arm.read_steps())
+        self._set_speed(SERVO_LEVEL)
+        self.fs.open()
+        if sensor_rate is not None and sensor_rate != self.fs.baud:
+            if sensor_rate not in ap.BAUD_RATE_CODE:
+                raise CellError(f"FS6-120A: no line speed {sensor_rate}; it has {sorted(ap.BAUD_RATE_CODE)}")
+            self.fs.change_rate(ap.BAUD_RATE_CODE[sensor_rate])
+        self.fs.reset_frame()
+        self.fs.reset_bias()
+        self._cf_z = 0
+        self._t_cycle = time.monotonic()
+        self._read(False)
+        if self.presenter is not None:
+            self.presenter.open()
+        open_steps = self.robot.gripper_open_steps
+        if open_steps is not None and abs(self._steps[5] - open_steps) > GRIP_EMPTY_STEPS:
+            self._move((0, 0, 0, 0, 0, open_steps - self._steps[5]))
+
+    # ------------------------------------------------------------ interface
+    def time_s(self) -> float:
+        return time.monotonic() - self._t0
+
+    def unsupported(self, prim) -> str | None:
+        why = _NOT_YET.get(type(prim))
+        if why:
+            return f"{prim.KIND} is not executable on this backend yet: {why}"
+        if type(prim) is P.Press and prim.why in _INTERFERENCE:
+            return (f"PRESS ({prim.why}) is not executable on this backend yet: interference fits "
+                    f"are not implemented on the serial cell")
+        return None
+
+    def request(self, obj: str) -> np.ndarray:
+        if self.presenter is None:
+            return np.array(self.model.object_in_base(obj), float)
+        self._alive("presenter")
+        try:
+            x, y, z, roll, pitch, yaw = self.presenter.request(obj)
+        except Refusal as exc:
+            raise CellError(f"the conveyor cannot present {obj}: {exc.args[0]}") from None
+        except DeviceError as exc:
+            raise self._failed("presenter", exc) from None
+        return G.transform((x, y, z), G.rpy_matrix(roll, pitch, yaw))
+
+    def joints_deg(self) -> np.ndarray:
+        """θ1..θ5 of the commanded steps."""
+        return self.robot.steps_to_joints(self._steps[:5])
+
+    def steps(self) -> tuple[int, ...]:
+        """The commanded absolute steps (B, S, E, P, R, G)."""
+        return self._steps
+
+    def wrist(self):
+        return _wrist5(np.asarray(self.robot.fk(self.joints_deg()).matrix))
+
+    def reach_steps(self, w5) -> tuple[int, ...]:
+        """The five arm steps of a wrist pose, checked against every limit."""
+        try:
+            return tuple(self.robot.reach(*w5).steps)
+        except Unreachable as exc:
+            raise SafetyStop("joint_limit", f"target {tuple(round(v, 1) for v in w5)} not sent: {exc}") from None
+
+    def move_wrist(self, w5, speed_mm_s: float, force_limit_n: float) -> None:
+        goal = np.array(self.reach_steps(w5))
+        self.verify_position()
+        start = np.array(self._steps[:5])
+        if not (goal - start).any():
+            return
+        path = self._path_mm(start, goal)
+        self._set_speed(self._level_for(goal - start, path, speed_mm_s))
+        n = max(1, math.ceil(path / self.max_unsensed_mm))
+        for i in range(1, n + 1):
+            seg = np.rint(start + (goal - start) * (i / n)).astype(int)
+            self._move(tuple(int(v) for v in seg - np.array(self._steps[:5])) + (0,))
+            self._watch(self._read(True), force_limit_n)
+        end = time.monotonic() + SETTLE_S
+        while time.monotonic() < end:
+            self._watch(self._read(False), force_limit_n)
+
+    def servo_wrist(self, w5) -> None:
+        self.servo_steps(self.reach_steps(w5))
+
+    def wrench(self) -> np.ndarray:
+        return self.reading()[0]
+
+    def reading(self) -> tuple[np.ndarray, int]:
+        """This cycle's reading (a new one if it was used already) and the CF Z
+        (mm) the sensor took its moments about."""
+        if not (self._fresh and self._reading is not None):
+            self._read(False)
+        self._fresh = False
+        return self._reading.copy(), self._reading_cf_z
+
+    def reset_bias(self) -> None:
+        self._sensor(self.fs.reset_bias)
+        self._reading, self._fresh = None, False
+
+    def grasp(self, obj: str) -> bool:
+        self._set_speed(SERVO_LEVEL)
+        self._move((0, 0, 0, 0, 0, -self._steps[5]))
+        self._steps = tuple(self._arm(self.arm.read_steps))      # where the fingers stopped
+        return self._steps[5] > GRIP_EMPTY_STEPS
+
+    def release(self) -> None:
+        open_steps = self.robot.gripper_open_steps or 0
+        self._set_speed(SERVO_LEVEL)
+        self._move((0, 0, 0, 0, 0, open_steps - self._steps[5]))
+
+    def dwell(self, seconds: float) -> None:
+        time.sleep(max(0.0, seconds))
+
+    def carry_away(self, obj: str) -> None:
+        pass        # the real conveyor carries it off
+
+    def mating_io(self, peg_side: str, hole_side: str):
+        return SerialMatingIO(self, peg_side, hole_side)
+
+    def snapshot(self) -> dict:
+        q = self.joints_deg()
+        return {"joints_deg": [round(float(v), 4) for v in q], "steps": list(self._steps[:5]),
+                "hand": [round(v, 3) for v in _wrist5(np.asarray(self.robot.fk(q).matrix))]}
+
+    def close(self) -> None:
+        for dev in (self.fs, self.arm, self.presenter):
+            if dev is not None:
+                try:
+                    dev.close()
+                except Exception:   # noqa: BLE001 - closing a line in trouble must not hide the trouble
+                    pass
+
+    # ------------------------------------------------------------ the cycle
+    def servo_steps(self, steps5) -> None:
+        """One control cycle: MOVE to these absolute arm steps (if they differ),
+        then the newest reading, paced to cycle_s."""
+        delta = tuple(int(a) - b for a, b in zip(steps5, self._steps[:5])) + (0,)
+        if any(delta):
+            self._set_speed(SERVO_LEVEL)
+            self._move(delta)
+        wait = self._t_cycle + self.cycle_s - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        self._read(any(delta))
+        self.cycles += 1
+
+    def verify_position(self) -> None:
+        """The arm is where it was commanded (READ), or the task stops."""
+        pos = tuple(self._arm(self.arm.read_steps))
+        if pos[:5] != self._steps[:5]:
+            self._dead["arm"] = "its position is not known"
+            raise CellError(f"SIR-1: the arm is at steps {pos[:5]}, not at the commanded {self._steps[:5]} "
+                            f"(moved by hand, or it lost steps)")
+        self._steps = pos
+
+    def _read(self, arm_moving: bool) -> np.ndarray:
+        w = np.asarray(self._sensor(self.fs.read_wrench, arm_moving), float)
+        self._reading, self._fresh, self._reading_cf_z = w, True, self._cf_z
+        self._t_cycle = time.monotonic()
+        return w
+
+    def _watch(self, w: np.ndarray, force_limit_n: float) -> None:
+        f = float(np.linalg.norm(w[:3]))
+        if f > force_limit_n:
+            raise SafetyStop("collision", f"{f:.1f} N during free motion (limit {force_limit_n:g} N)")
+
+    def _move(self, delta6) -> None:
+        if not any(delta6):
+            return
+        self._alive("arm")
+        try:
+            self._steps = tuple(self.arm.move_steps(delta6, start=self._steps))
+        except LimitExceeded as exc:
+            raise SafetyStop("joint_limit", f"the SIR-1 refused the move to {exc.value}: {exc.args[0]}") from None
+        except DeviceError as exc:
+            raise self._failed("arm", exc) from None
+
+    def _set_speed(self, level: int) -> None:
+        if level != self._level:
+            self._arm(self.arm.set_speed, level)
+            self._level = level
+
+    def _path_mm(self, start, goal, samples: int = 16) -> float:
+        """Gripper-point travel along the joint-interpolated path (mm), a turn
+        counted at GRIP_POINT_MM from the wrist."""
+        reach = np.array([0.0, 0.0, GRIP_POINT_MM, 1.0])
+        pts = []
+        for i in range(samples + 1):
+            q = self.robot.steps_to_joints(start + (goal - start) * (i / samples))
+            pts.append((np.asarray(self.robot.fk(q).matrix) @ reach)[:3])
+        return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
+
+    def _level_for(self, delta5, path_mm: float, speed_mm_s: float) -> int:
+        """The fastest speed level whose move is not faster than asked."""
+        delta = tuple(int(v) for v in delta5) + (0,)
+        for level in range(7, -1, -1):
+            t = self.arm.motion.duration(delta, (level,) * 6)
+            if t > 0 and path_mm / t <= speed_mm_s * 1.001:
+                return level
+        return 0
+
+    # ------------------------------------------------------------ errors
+    def _alive(self, device: str) -> None:
+        if device in self._dead:
+            raise CellError(f"{_NAMES[device]}: not used again after its failure ({self._dead[device]})")
+
+    def _failed(self, device: str, exc: DeviceError) -> CellError:
+        text = _describe(exc)
+        self._dead[device] = text
+        return CellError(text)
+
+    def _arm(self, fn, *args):
+        self._alive("arm")
+        try:
+            return fn(*args)
+        except LimitExceeded as exc:
+            raise SafetyStop("joint_limit", _describe(exc)) from None
+        except DeviceError as exc:
+            raise self._failed("arm", exc) from None
+
+    def _sensor(self, fn, *args):
+        if "sensor" in self._dead:
+            raise SafetyStop("device", f"FS6-120A: not used again after its failure ({self._dead['sensor']})")
+        try:
+            return fn(*args)
+        except LimitExceeded as exc:
+            raise SafetyStop("force_limit", f"the FS6-120A reads beyond its range: {exc.value}") from None
+        except StaleData as exc:
+            self._dead["sensor"] = _describe(exc)
+            raise SafetyStop("stale_sensor", _describe(exc)) from None
+        except DeviceDisconnected as exc:
+            self._dead["sensor"] = _describe(exc)
+            raise SafetyStop("device", _describe(exc)) from None
+        except DeviceError as exc:
+            self._dead["sensor"] = _describe(exc)
+            raise SafetyStop("stale_sensor", _describe(exc)) from None
+
+
+_NAMES = {"arm": "SIR-1", "sensor": "FS6-120A", "presenter": "presenter"}
+_KIND = {DeviceDisconnected: "the line is gone", DeviceTimeout: "does not answer",
+         ProtocolError: "answers garbage", StaleData: "sends frozen data", LimitExceeded: "beyond a limit"}
+
+
+def _describe(exc: DeviceError) -> str:
+    """'SIR-1 does not answer (M): no reply' and the like."""
+    kind = next((v for k, v in _KIND.items() if isinstance(exc, k)), "failed")
+    if isinstance(exc, Refusal):
+        kind = "refused"
+    what = exc.device or "device"
+    cmd = f" ({exc.command})" if exc.command else ""
+    return f"{what} {kind}{cmd}: {exc.args[0]}"
+
+
+def _wrist5(t: np.ndarray):
+    roll, pitch, _ = G.hand_roll_pitch(t[:3, :3])
+    return (float(t[0, 3]), float(t[1, 3]), float(t[2, 3]), roll, pitch)
+
+
+# ====================================================================== mating
+
+
+class SerialMatingIO:
+    """The MatingIO of runtime/control/io.py over the serial cell, with the
+    conventions of runtime.sim.mating_io.SimMatingIO exactly:
+
+    * move(): the peg-tip target shifted in {H} (rotations about the {H} axes
+      through the tip), the nearest pose five joints can take (the same
+      construction as SimMatingIO.joints_for), IK, then whole motor steps:
+      one servo cycle. Sub-step commands accumulate in the target, so a slow
+      motion still moves, a step at a time (§5.3.2's resolution).
+    * depth_mm(): from the commanded steps through FK and the nominal T_P^W.
+    * wrench(): the FS6-120A's reading turned into {H} (R_S^H, §5.3.1), the
+      force the peg exerts on the hole part, moments about the peg tip:
+      pressing down reads Fz < 0. The sensor can move its moment point only
+      along its positive axes, in whole mm (CF x 0..500): we set CF Z to the
+      tip's height in {S} and update it as the peg goes in, as §5.3.1 says;
+      the host adds the rest (the tip's x, y in {S}, the sub-mm part of z)
+      with the rigid-body rule M_tip = M_cf - (p_tip - p_cf) x F.
+    """
+
+    def __init__(self, backend: SerialBackend, peg_side: str, hole_side: str, cf_step_mm: float = 1.0):
+        cell = backend.model
+        if cell.sides[hole_side].kind != "hole":
+            raise ValueError(f"{hole_side} is not a hole")
+        self.b = backend
+        self.robot = backend.robot
+        self.peg_side, self.hole_side = peg_side, hole_side
+        self.cycle_s = backend.cycle_s
+        self.cf_step_mm = float(cf_step_mm)
+        self.T_P_W = cell.T_P_W(peg_side)
+        self._W_P = G.inverse(self.T_P_W)
+        self.T_H_B = cell.side_in_base(hole_side)
+        self._B_H = G.inverse(self.T_H_B)
+        self._R_H_S = cell.T_H_S(hole_side)[:3, :3]
+        self._T_S_B_inv = G.inverse(cell.T_S_B.matrix())
+        self.unreachable_deg = 0.0
+        backend.verify_position()
+        self.target = self.tip_in_hole()
+        self._update_cf()
+
+    # ------------------------------------------------------------ state
+    def tip_in_hole(self, joints_deg=None) -> np.ndarray:
+        """{P} in {H} (4x4 mm) by FK of these joints (default: the commanded steps)."""
+        q = self.b.joints_deg() if joints_deg is None else joints_deg
+        return self._B_H @ np.asarray(self.robot.fk(q).matrix) @ self.T_P_W
+
+    def _tip_in_sensor_mm(self) -> np.ndarray:
+        return (self._T_S_B_inv @ self.T_H_B @ self.tip_in_hole()[:, 3])[:3]
+
+    # ------------------------------------------------------ the interface
+    def wrench(self) -> np.ndarray:
+        w, cf_z = self.b.reading()
+        f = w[:3]
+        lever_m = (self._tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
+        m = w[3:] - np.cross(lever_m, f)
+        r = self._R_H_S
+        return np.concatenate([f @ r, m @ r]) + 0.0
+
+    def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
+             drx_deg: float = 0.0, dry_deg: float = 0.0) -> None:
+        t = self.target.copy()
+        if drx_deg or dry_deg:
+            t[:3, :3] = G.rot_x(drx_deg) @ G.rot_y(dry_deg) @ t[:3, :3]
+        t[:3, 3] += (dx_mm, dy_mm, dz_mm)
+        self.target = t
+        q = self.joints_for(t)
+        steps = self.robot.joints_to_steps(q)
+        bad = self.robot.step_violations(steps) or self.robot.joint_violations(self.robot.steps_to_joints(steps))
+        if bad:
+            raise SafetyStop("joint_limit", f"mating target not sent: {'; '.join(v.message() for v in bad)}")
+        self.b.servo_steps(steps)
+        self._update_cf()
+
+    def depth_mm(self) -> float:
+        return float(-self.tip_in_hole()[2, 3])
+
+    def time_s(self) -> float:
+        return self.b.time_s()
+
+    # ------------------------------------------------------------ helpers
+    def joints_for(self, tip_in_hole: np.ndarray) -> np.ndarray:
+        """Joint angles that put the peg frame at this pose of {H}, as near as
+        five joints can (the construction of SimMatingIO.joints_for)."""
+        want = self.T_H_B @ tip_in_hole
+        r_d = want[:3, :3] @ self._W_P[:3, :3]
+        n, o, a = r_d[:, 0], r_d[:, 1], r_d[:, 2]
+        reach_w = self.T_P_W[:3, 3]
+        p_w = want[:3, 3] - r_d @ reach_w
+        for _ in range(2):                               # θ1 depends on where the wrist ends up
+            t1 = math.atan2(p_w[1], p_w[0])
+            c1, s1 = math.cos(t1), math.sin(t1)
+            t5 = math.atan2(-s1 * n[0] + c1 * n[1], -s1 * o[0] + c1 * o[1])    # eq. 4.20
+            t234 = math.atan2(c1 * a[0] + s1 * a[1], a[2])                    # eq. 4.21
+            r = G.rot_z(math.degrees(t1)) @ G.rot_y(math.degrees(t234)) @ G.rot_z(math.degrees(t5))
+            p_w = want[:3, 3] - r @ reach_w
+        cos_err = (np.trace(r.T @ r_d) - 1.0) / 2.0
+        self.unreachable_deg = math.degrees(math.acos(max(-1.0, min(1.0, cos_err))))
+        try:
+            return self.robot.ik(p_w[0], p_w[1], p_w[2], math.degrees(t1 - t5), math.degrees(t234))
+        except Unreachable:
+            return self.b.joints_deg()                   # stay: beyond the arm's reach
+
+    def _update_cf(self) -> None:
+        """CF Z to the tip's height in {S} when it has moved by cf_step_mm."""
+        z = int(round(min(max(self._tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
+        if abs(z - self.b._cf_z) >= self.cf_step_mm:
+            self.b._sensor(self.b.fs.change_frame, 3, z)
+            self.b._cf_z = z
