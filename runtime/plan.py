@@ -251,8 +251,14 @@ def _text_fields(cls) -> tuple[tuple[str, object], ...]:
 
 
 def primitive_text(p: Primitive) -> str:
+    return f"L{p.line} {_text_tail(p)}"
+
+
+def _text_tail(p: Primitive) -> str:
     d = p.__dict__
     tail = d.get("_text")
+    if tail is None and "_same_as" in d:      # a copy on another line (the planner's memo)
+        tail = d["_text"] = _text_tail(d["_same_as"])
     if tail is None:
         parts = [p.KIND]
         for name, default in _text_fields(type(p)):
@@ -263,7 +269,18 @@ def primitive_text(p: Primitive) -> str:
         # a primitive never changes: its text (less the line) is kept with it, and copies
         # on other lines (the planner's memo) share it
         tail = d["_text"] = " ".join(parts)
-    return f"L{p.line} {tail}"
+    return tail
+
+
+def same_on_line(p: Primitive, line: int) -> Primitive:
+    """The same primitive on another line (its values are already rounded: no __post_init__ again).
+
+    The copy remembers its original, so their text is made once."""
+    q = object.__new__(type(p))
+    q.__dict__.update(p.__dict__)
+    q.__dict__["line"] = line
+    q.__dict__.setdefault("_same_as", p)
+    return q
 
 
 def to_text(plan: Plan) -> str:

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True, order=True)
-class Span:
+class Span(NamedTuple):
+    """A source range. A named tuple, not a dataclass: the parser makes one per token."""
     line: int          # 1-based
     column: int        # 1-based
     end_line: int

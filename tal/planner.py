@@ -497,9 +497,5 @@ def planning_diagnostic(exc: PlanningError, t: Task) -> Diagnostic:
 
 
 def _relined(p: P.Primitive, line: int) -> P.Primitive:
-    """The same primitive on another line (its values are already rounded: no __post_init__ again)."""
-    q = object.__new__(type(p))
-    q.__dict__.update(p.__dict__)
-    q.__dict__["line"] = line
-    return q
+    return P.same_on_line(p, line)
 

@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from tal.diagnostics import Span
 
 
-@dataclass(frozen=True)
-class Word:
+class Word(NamedTuple):
+    """One word of an instruction (a named tuple: the parser makes one per token)."""
     text: str          # upper case
     span: Span
     keyword: bool      # lexed as a known keyword (verb, relation, modifier)
