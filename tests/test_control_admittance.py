@@ -85,8 +85,9 @@ def test_moment_in_the_bore_turns_the_peg_along_the_moment_on_it():
                          0.05 if io.pose[4] > -0.5 else 0.0, 0])
     io, r, _ = run(script)
     assert r.ok
-    assert io.pose[4] == pytest.approx(-0.5, abs=0.03)
-    assert io.pose[3] == pytest.approx(0.5, abs=0.03)
+    # it stops where the moment goes away (plus the low-pass filter's lag)
+    assert io.pose[4] == pytest.approx(-0.5, abs=0.06)
+    assert io.pose[3] == pytest.approx(0.5, abs=0.06)
     assert np.max(np.abs(np.array(io.moves)[:, 3:])) <= AdmittanceGains().tilt_speed_deg_s / 240 + 1e-12
 
 

@@ -73,6 +73,11 @@ class AdmittanceGains:
     back_speed_mm_s: float = 5.0        # fastest retreat when pushed too hard
     force_deadband_n: float = 0.2       # 2 sensor counts
     moment_deadband_nm: float = 0.004   # 2 sensor counts
+    # The lateral and tilt loops act on a low-passed wrench (first order,
+    # this weight per cycle: ~15 ms at 240 Hz): the frame change to the tip
+    # turns force noise into moment noise of ~0.01 N·m, as big as the
+    # alignment moments.  The axial loop takes the raw push (it must be quick).
+    filter_weight: float = 0.25
     moment_ref_nm: float = 0.03         # descent halves at this moment
     max_tilt_deg: float = 2.5           # alignment never turns the peg further than this
     stall_s: float = 0.3                # no progress this long at full push: stalled
@@ -120,6 +125,7 @@ class _Run:
         self.best_depth = -math.inf
         self.relief_depth = -math.inf
         self.history: deque = deque(maxlen=max(2, int(round(g.stall_s / dt))))
+        self.wf: Optional[np.ndarray] = None                  # low-passed wrench
 
     # -- the main loop ------------------------------------------------------
     def insert(self) -> str:
@@ -150,9 +156,14 @@ class _Run:
             self._comply(w, depth, self.f_d)
 
     # -- one admittance cycle -------------------------------------------------
+    def _filtered(self, w: np.ndarray) -> np.ndarray:
+        self.wf = w.copy() if self.wf is None else self.wf + self.g.filter_weight * (w - self.wf)
+        return self.wf
+
     def _comply(self, w: np.ndarray, depth: float, f_d: float, tilt: bool = True) -> None:
         g, dt = self.g, self.dt
         push = -w[2]
+        w = self._filtered(w)
         m = float(np.hypot(w[3], w[4]))
         v_down = max(self.v, g.contact_speed_mm_s) / (1.0 + m / g.moment_ref_nm)
         dz = -float(np.clip(self.gz * (f_d - push), -g.back_speed_mm_s * dt, v_down * dt))
@@ -183,8 +194,9 @@ class _Run:
         if depth >= self.entrance_mm:
             return mo
         m = float(np.hypot(*mo))
-        if m < 1e-9:
-            return mo
+        push = -w[2]
+        if push <= 0.0 or 1000.0 * m / push < 0.25 * self.r:
+            return np.zeros(2)          # no clear rim lever: nothing to go on
         u = np.array([-mo[1], mo[0], 0.0]) / m
         f_peg = -w[:3]
         # M_rim = M_tip - (r u) x F  (lever in mm, hence 1e-3 to N·m)
@@ -251,6 +263,7 @@ class _Run:
         step = g.search_speed_mm_s * dt
         while True:
             w = sup.read()
+            self._filtered(w)
             depth = sup.depth()
             if depth > self._search_start + 0.2 or depth >= self.p.depth_mm:
                 sup.set_phase("compliant_insertion")
