@@ -55,3 +55,10 @@ def test_peg_beside_the_chamfer():
     io, adm, phases = insert("admittance", offset_mm=(1.2, 0.0))
     assert adm.ok and adm.corrections.search == 1 and "search" in phases
     assert io.true_depth_mm() > 4.5
+
+
+def test_it_is_the_tilt_alignment_that_gets_the_two_degree_peg_in():
+    from runtime.control.admittance import AdmittanceGains, AdmittanceInsert
+    io = QuasiStaticPegHole(tilt_deg=(0.0, 2.0))
+    r = AdmittanceInsert(AdmittanceGains(max_tilt_deg=0.0)).run(io, P)
+    assert r.failure == "wedge" and io.true_depth_mm() < 3.0
