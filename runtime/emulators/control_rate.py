@@ -6,7 +6,7 @@ guarded descent sends) and the newest record of the FS6-120A's stream on the
 sensor's line. The two lines run side by side, so the bound of a cycle is
 the slower line's bytes x 10 / baud:
 
-    arm     len("M ,2,3,,,\\r\\n") + len("?") = 11 bytes
+    arm     len("M ,2,3,,,\\r\\n") + len("?") = 12 bytes (plus the motion, ~3 ms)
     sensor  one record, 45 bytes (at most 240 Hz)
 
 `tal emulate --measure-control` prints the cycles per second achieved free

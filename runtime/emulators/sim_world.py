@@ -30,8 +30,9 @@ runtime.sim instead of step counters and a constant load, in real time:
   after CARRY_AFTER_S (the real conveyor does it; SimBackend.carry_away).
 
 The world runs in real time only as fast as the simulation steps: the whole
-thesis cell steps at several times real time on one core here (see the
-report of `python -m runtime.emulators.sim_world`).
+thesis cell steps at about 3.3 times real time on one core here (`python -m
+runtime.emulators.sim_world CELL`). On a starved machine it runs slow rather
+than stall the lines (MAX_CATCH_UP_S per step).
 """
 from __future__ import annotations
 
@@ -47,6 +48,7 @@ from runtime.devices.sir1_model import motion_model
 from .world import KinematicWorld, World
 
 CHUNK_S = 0.002              # servo targets follow the step counters at this period
+MAX_CATCH_UP_S = 0.025       # simulated per step_to call: a starved CPU slows the world, never blocks the lines
 GRIPPER_MM_PER_STEP = 0.3    # our choice: 250 steps (Appendix G's open) = 75 mm
 CARRY_AFTER_S = 0.3          # a part left on the belt settles, then the belt takes it
 GRIPPER = 5                  # motor index of G
@@ -84,10 +86,19 @@ class SimWorld(World):
 
     # ------------------------------------------------------------- World
     def step_to(self, t: float) -> None:
+        """Advance towards t, at most MAX_CATCH_UP_S at a time: when the machine
+        cannot simulate in real time, the world (its arm, its sensor) runs
+        slow instead of holding the lock, and every device still answers."""
         sim = self.sim
         half = 0.5 * sim.timestep
+        t = min(t, sim.time + MAX_CATCH_UP_S)
         while sim.time < t - half:
             self._chunk(min(CHUNK_S, t - sim.time))
+
+    def run_until(self, t: float) -> None:
+        """Advance to t however long it takes (tests, benchmarks)."""
+        while self.sim.time < t - 0.5 * self.sim.timestep:
+            self.step_to(t)
 
     def _chunk(self, dt: float) -> None:
         sim = self.sim
@@ -185,7 +196,7 @@ def real_time_factor(cell, seconds: float = 2.0) -> float:
     world = SimWorld(cell)
     t0 = time.perf_counter()
     world.command_move((0, 300, 300, 0, 0, 0), (7,) * 6)
-    world.step_to(seconds)
+    world.run_until(seconds)
     return seconds / (time.perf_counter() - t0)
 
 
