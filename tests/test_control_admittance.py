@@ -162,3 +162,21 @@ def test_search_leg_stops_when_blocked():
 def test_registry_default():
     assert isinstance(get_strategy("admittance"), AdmittanceInsert)
     assert isinstance(get_strategy("auto"), AdmittanceInsert)
+
+
+def test_search_goes_on_round_a_wall_that_blocked_its_first_leg():
+    # The moment points the first leg at a wall (x = -0.3); the hole is 1.2 mm
+    # towards +y.  The leg gives up against the wall, the spiral finds it.
+    r_mm = P.peg_d_mm / 2
+    def script(io):
+        if io.pose[1] >= 1.2:
+            return np.zeros(6)
+        push = 20.0 * max(0.0, io.depth_mm())
+        if not push:
+            return np.zeros(6)
+        fx = 10.0 * max(0.0, -0.3 - io.pose[0])
+        return np.array([-fx, 0, -push, 0, r_mm * push / 1000.0, 0])
+    io, r, samples = run(script, InsertParams(depth_mm=5, timeout_s=60))
+    assert r.ok and r.corrections.search == 1
+    assert io.pose[1] >= 1.2
+    assert max(np.hypot(s.wrench[0], s.wrench[1]) for s in samples) < 4.5

@@ -90,7 +90,8 @@ class AdmittanceGains:
     search_speed_mm_s: float = 4.0
     search_pitch_mm: float = 0.5        # spiral pitch: under the chamfer width
     search_radius_mm: float = 3.0       # beyond this the hole is lost
-    search_block_n: float = 3.0         # a lateral force this big blocks a search leg
+    search_block_n: float = 3.0         # a lateral force this big against the way blocks a leg
+    search_drop_mm: float = 0.1         # the tip dropping this much: the chamfer is found
 
 
 class AdmittanceInsert:
@@ -265,13 +266,18 @@ class _Run:
             w = sup.read()
             self._filtered(w)
             depth = sup.depth()
-            if depth > self._search_start + 0.2 or depth >= self.p.depth_mm:
+            if depth > self._search_start + g.search_drop_mm or depth >= self.p.depth_mm:
                 sup.set_phase("compliant_insertion")
                 return True
             d = target - self._here
             dist = float(np.linalg.norm(d))
-            if dist < 1e-9 or float(np.hypot(w[0], w[1])) > g.search_block_n:
-                return False                         # there, or blocked by a wall
+            if dist < 1e-9:
+                return False
+            # Blocked: a big lateral force on the peg (-reading) that this
+            # way would only push harder; a way out of it stays open.
+            f_peg = -w[:2]
+            if float(np.hypot(*f_peg)) > g.search_block_n and float(f_peg @ d) < 0.0:
+                return False                         # give this leg up
             if dist > step:
                 d = d * (step / dist)
             self._here = self._here + d
