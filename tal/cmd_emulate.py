@@ -152,7 +152,7 @@ def main(args) -> int:
         if args.json:
             say(json.dumps({"event": "url", "device": name, "url": url}))
         else:
-            say(f"{name:<7} {DEVICE_NAMES[name]:<9} now at {url}")
+            say(f"{name:<9} {DEVICE_NAMES[name]:<9} now at {url}")
 
     try:
         cell = EmulatedCell(transport=args.transport, world=world,
@@ -181,9 +181,9 @@ def main(args) -> int:
                             "faults": [str(f) for f in faults]}))
         else:
             for name, d in devices.items():
-                say(f"{name:<7} {d['device']:<9} {d['url']:<26} {d['baud']} baud, byte timing {timing}")
+                say(f"{name:<9} {d['device']:<9} {d['url']:<26} {d['baud']} baud, byte timing {timing}")
             for f in faults:
-                say(f"fault   {f}")
+                say(f"{'fault':<9} {f}")
         while not stop.wait(0.5):
             pass
     finally:

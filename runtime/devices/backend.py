@@ -30,7 +30,8 @@ It behaves as runtime.sim.backend.SimBackend does, over the lines:
   therefore bounded by one segment plus what the arm covers during the
   newest record's age (at most two record times: 2 x 45 bytes at the
   sensor's baud, 23 ms at 38400 = 2.3 mm at 100 mm/s). The controller's
-  speed level is chosen so the segment is not faster than asked.
+  speed level is chosen so the segment is not faster than asked (and below
+  the slowest level the MOVEs are spaced out).
 * servo_wrist (one control cycle): one small relative MOVE (whole steps, the
   fine-motion resolution of §5.3.2; nothing is sent when the target rounds
   to the same steps) and one sensor reading, the newest record the stream
@@ -227,10 +228,15 @@ class SerialBackend:
         path = self._path_mm(start, goal)
         self._set_speed(self._level_for(goal - start, path, speed_mm_s))
         n = max(1, math.ceil(path / self.max_unsensed_mm))
+        seg_s = path / n / max(speed_mm_s, 1e-3)        # slower than the slowest level: wait between MOVEs
         for i in range(1, n + 1):
+            t_seg = time.monotonic()
             seg = np.rint(start + (goal - start) * (i / n)).astype(int)
             self._move(tuple(int(v) for v in seg - np.array(self._steps[:5])) + (0,))
             self._watch(self._read(True), force_limit_n)
+            rest = t_seg + seg_s - time.monotonic()
+            if rest > 0:
+                time.sleep(rest)
         end = time.monotonic() + SETTLE_S
         while time.monotonic() < end:
             self._watch(self._read(False), force_limit_n)
