@@ -281,7 +281,8 @@ class Executor:
         if self.cell.time_s() - t0 > prim.timeout_s + 1e-9 and res.ok:
             raise _TaskFailed(MATFAIL, "timeout", f"TOUT: the insertion took longer than {prim.timeout_s:g} s")
         if not res.ok:
-            raise _TaskFailed(MATFAIL, res.failure or "failed", f"insertion stopped at {res.depth_mm:.2f} mm: {res.failure}")
+            raise _TaskFailed(MATFAIL, res.failure or "failed", f"insertion stopped at {res.depth_mm:.2f} mm: {res.failure}"
+                              + (f" ({res.detail})" if getattr(res, "detail", "") else ""))
 
     # ------------------------------------------------------------ bookkeeping
     def _peak(self, f: float, m: float):

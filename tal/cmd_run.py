@@ -32,6 +32,9 @@ def add_backend_arguments(parser):
     parser.add_argument("--backend", choices=("sim", "serial"), default="sim")
     parser.add_argument("--arm", metavar="URL", help="serial backend: the SIR-1 (a tty, socket://host:port, loop://)")
     parser.add_argument("--sensor", metavar="URL", help="serial backend: the FS6-120A")
+    parser.add_argument("--presenter", metavar="URL",
+                        help="serial backend: the conveyor's REQ/GNT line (default: DIR/present beside "
+                             "an emulator's DIR/sir1, else the cell model's nominal poses)")
     parser.add_argument("--seed", type=int, default=0, help="simulator seed (same seed, same results)")
     parser.add_argument("--strategy", metavar="NAME",
                         help="force-control strategy for insertions that do not name one (thesis, admittance)")
@@ -44,14 +47,14 @@ def make_backend(args, model):
         if args.strategy.lower() not in STRATEGIES:
             raise UsageError(f"unknown strategy {args.strategy!r}; known: {', '.join(sorted(STRATEGIES))}")
     if args.backend == "sim":
-        if args.arm or args.sensor:
-            raise UsageError("--arm and --sensor are for --backend serial")
+        if args.arm or args.sensor or args.presenter:
+            raise UsageError("--arm, --sensor and --presenter are for --backend serial")
         from runtime.sim.backend import SimBackend
         return SimBackend(model, seed=args.seed)
     if not (args.arm and args.sensor):
         raise UsageError("--backend serial needs --arm URL and --sensor URL")
     from runtime.devices.backend import SerialBackend
-    return SerialBackend(model, arm_url=args.arm, sensor_url=args.sensor)
+    return SerialBackend(model, arm_url=args.arm, sensor_url=args.sensor, presenter_url=args.presenter)
 
 
 def result_line(r) -> str:
