@@ -93,3 +93,14 @@ def _wrap(deg: float) -> float:
     """An angle in (-180°, 180°], so that a hand pointing down reads pitch 180, not -180."""
     w = (deg + 180.0) % 360.0 - 180.0
     return 180.0 if w <= -180.0 + 1e-9 else w + 0.0
+
+
+def moved_in_frame(t: np.ndarray, dx: float, dy: float, dz: float, drx_deg: float = 0.0,
+                   dry_deg: float = 0.0) -> np.ndarray:
+    """A pose given in some frame, shifted by (dx, dy, dz) and turned about that frame's x and y
+    axes through the pose's own origin (the peg tip stays where it is while it tilts)."""
+    out = t.copy()
+    if drx_deg or dry_deg:
+        out[:3, :3] = rot_x(drx_deg) @ rot_y(dry_deg) @ out[:3, :3]
+    out[:3, 3] += (dx, dy, dz)
+    return out

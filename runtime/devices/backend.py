@@ -480,11 +480,7 @@ class SerialMatingIO:
 
     def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
              drx_deg: float = 0.0, dry_deg: float = 0.0) -> None:
-        t = self.target.copy()
-        if drx_deg or dry_deg:
-            t[:3, :3] = G.rot_x(drx_deg) @ G.rot_y(dry_deg) @ t[:3, :3]
-        t[:3, 3] += (dx_mm, dy_mm, dz_mm)
-        self.target = t
+        t = self.target = G.moved_in_frame(self.target, dx_mm, dy_mm, dz_mm, drx_deg, dry_deg)
         q = self.joints_for(t)
         steps = self.robot.joints_to_steps(q)
         bad = self.robot.step_violations(steps) or self.robot.joint_violations(self.robot.steps_to_joints(steps))

@@ -97,12 +97,7 @@ class SimMatingIO:
 
     def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
              drx_deg: float = 0.0, dry_deg: float = 0.0) -> None:
-        t = self.target.copy()
-        if drx_deg or dry_deg:
-            # About the {H} axes through the tip: the rotation turns, the tip stays.
-            t[:3, :3] = G.rot_x(drx_deg) @ G.rot_y(dry_deg) @ t[:3, :3]
-        t[:3, 3] += (dx_mm, dy_mm, dz_mm)
-        self.target = t
+        t = self.target = G.moved_in_frame(self.target, dx_mm, dy_mm, dz_mm, drx_deg, dry_deg)
         q = self.joints_for(t)
         self.sim.command_joints_deg(q)
         self.sim.advance(self.cycle_s)
