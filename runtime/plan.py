@@ -121,6 +121,9 @@ class Insert(Primitive):
     torque_limit_nm: float
     strategy: str = "auto"
     pins: int = 1            # MULT_PEG_IN_HOLE: pins entering together
+    peg_d_mm: float = 0.0    # the parts' geometry, for strategies that scale with it (0: unknown)
+    hole_d_mm: float = 0.0
+    chamfer_mm: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)

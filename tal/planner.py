@@ -273,7 +273,8 @@ def _insert(c: _Ctx, pins: int):
         speed_mm_s=c.mate_speed, fz_th1_n=th.fz_th1_n, fz_th2_n=th.fz_th2_n, fx_th_n=th.fx_th_n, fy_th_n=th.fy_th_n,
         mx_th_nm=th.mx_th_nm, my_th_nm=th.my_th_nm, max_rep=int(c.param("MAXREP", c.d.max_rep)),
         timeout_s=c.timeout, force_limit_n=c.d.force_limit_n, torque_limit_nm=c.d.torque_limit_nm,
-        strategy=str(c.param("STRATEGY", "AUTO")).lower(), pins=pins))
+        strategy=str(c.param("STRATEGY", "AUTO")).lower(), pins=pins,
+        peg_d_mm=peg.diameter_mm, hole_d_mm=hole.diameter_mm, chamfer_mm=hole.chamfer_mm))
 
 
 def simp_peg_in_hole(c: _Ctx):

@@ -55,7 +55,8 @@ GEOMETRY_DEFAULTS = {"peg_d_mm": 25.427, "hole_d_mm": 25.460, "chamfer_mm": 1.0}
 def geometry(p, name: str) -> float:
     """A geometry field of the parameters, or its default."""
     value = getattr(p, name, None)
-    return float(GEOMETRY_DEFAULTS[name] if value is None else value)
+    # None or 0 (a plan made without the geometry) fall back to the thesis parts
+    return float(GEOMETRY_DEFAULTS[name] if not value or value <= 0 else value)
 
 
 def check_params(p) -> None:
