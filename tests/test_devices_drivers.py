@@ -276,7 +276,10 @@ def test_a_reader_that_falls_behind_gets_a_fresh_reading(cell, world):
         fs.read_wrench()
         time.sleep(0.5)                       # ~120 records (5 KB) pile up: more than a pty holds
         world.set_wrench((0, 0, 3.3, 0, 0, 0))
-        assert fs.read_wrench().fz == 3.3
+        # Not the ~120 stale records of the backlog, one after the other: the change shows within
+        # the record that was already on its way when it was made (a pty may hold that one back).
+        seen = [fs.read_wrench().fz for _ in range(3)]
+        assert 3.3 in seen[:2], seen
 
 
 def test_both_devices_share_one_world(cell, world):
