@@ -126,6 +126,7 @@ class Executor:
         r = StepResult(step.line, step.source)
         t0, w0 = self.cell.time_s(), time.perf_counter()
         self._line = step.line
+        self._prim = ""              # task and result records belong to no one primitive
         self._event("task", robstate=ASMBUSY, source=step.source)
         self._peaks = [0.0, 0.0]
         try:
@@ -151,6 +152,7 @@ class Executor:
         return r
 
     def _finish(self, r: StepResult, t0: float, w0: float):
+        self._prim = ""
         r.time_s = self.cell.time_s() - t0
         r.wall_s = time.perf_counter() - w0
         r.peak_force_n = max(r.peak_force_n, self._peaks[0])
@@ -260,7 +262,10 @@ class Executor:
         strategy = get_strategy(name)
         r.strategy = name
         io = self.cell.mating_io(prim.peg_side, prim.hole_side)
-        self._event("insert", strategy=name, depth_mm=prim.depth_mm)
+        self._event("insert", strategy=name, depth_mm=prim.depth_mm,
+                    thresholds={"fz_th1_n": prim.fz_th1_n, "fz_th2_n": prim.fz_th2_n, "fx_th_n": prim.fx_th_n,
+                                "fy_th_n": prim.fy_th_n, "mx_th_nm": prim.mx_th_nm, "my_th_nm": prim.my_th_nm,
+                                "max_rep": prim.max_rep, "timeout_s": prim.timeout_s})
 
         def hook(sample):
             w = getattr(sample, "wrench", None)

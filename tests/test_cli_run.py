@@ -91,3 +91,14 @@ def test_compile_errors_exit_2(tmp_path, capsys):
 def test_usage_errors_exit_2(argv, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and "Traceback" not in err
+
+
+def test_trace_of_an_insertion_carries_its_thresholds(tmp_path, capsys):
+    trace = tmp_path / "t.jsonl"
+    code, out, err = run(["run", str(EX / "simp_peg_in_hole.tal"), "--trace", str(trace)], capsys)
+    assert code == 0, err
+    recs = read_trace(trace)
+    (ins,) = [r for r in recs if r["event"] == "insert"]
+    assert ins["thresholds"]["fz_th1_n"] == 8.0 and ins["thresholds"]["fx_th_n"] == pytest.approx(2.071)
+    assert [r["prim"] for r in recs if r["event"] in ("task", "result")] == ["", ""]
+    assert any(r["event"] == "cycle" and r["depth_mm"] is not None for r in recs)
