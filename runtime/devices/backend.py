@@ -66,6 +66,7 @@ import numpy as np
 from runtime import geometry as G
 from runtime import plan as P
 from runtime.cell import CellError, SafetyStop
+from runtime.mating_frames import MatingFrames
 from runtime.robots.sir1 import Unreachable, default_model
 
 from . import astek_protocol as ap
@@ -421,7 +422,7 @@ def _wrist5(t: np.ndarray):
 # ====================================================================== mating
 
 
-class SerialMatingIO:
+class SerialMatingIO(MatingFrames):
     """The MatingIO of runtime/control/io.py over the serial cell, with the
     conventions of runtime.sim.mating_io.SimMatingIO exactly:
 
@@ -442,20 +443,11 @@ class SerialMatingIO:
 
     def __init__(self, backend: SerialBackend, peg_side: str, hole_side: str, cf_step_mm: float = 1.0):
         cell = backend.model
-        if cell.sides[hole_side].kind != "hole":
-            raise ValueError(f"{hole_side} is not a hole")
+        self._init_frames(cell, peg_side, hole_side)
         self.b = backend
         self.robot = backend.robot
-        self.peg_side, self.hole_side = peg_side, hole_side
         self.cycle_s = backend.cycle_s
         self.cf_step_mm = float(cf_step_mm)
-        self.T_P_W = cell.T_P_W(peg_side)
-        self._W_P = G.inverse(self.T_P_W)
-        self.T_H_B = cell.side_in_base(hole_side)
-        self._B_H = G.inverse(self.T_H_B)
-        self._R_H_S = cell.T_H_S(hole_side)[:3, :3]
-        self._T_S_B_inv = G.inverse(cell.T_S_B.matrix())
-        self.unreachable_deg = 0.0
         backend.verify_position()
         self.target = self.tip_in_hole()
         self._update_cf()

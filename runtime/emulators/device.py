@@ -57,6 +57,13 @@ class DeviceEmulator:
                 self._stop.wait(0.01)
 
     def step(self) -> None:
+        """One turn of the serving loop: answer each complete command line that has arrived."""
+        for line in self.read_lines(0.05):
+            if self._stop.is_set():
+                return
+            self.handle(line)
+
+    def handle(self, line: bytes) -> None:
         raise NotImplementedError
 
     # --------------------------------------------------------------- input

@@ -19,12 +19,6 @@ class PresenterEmulator(DeviceEmulator):
         super().__init__(link, world, faults)
         self.requests: list[str] = []       # every object asked for, for tests
 
-    def step(self) -> None:
-        for line in self.read_lines(0.05):
-            if self._stop.is_set():
-                return
-            self.handle(line)
-
     def handle(self, line: bytes) -> None:
         fault = self.faults.take("REQ")
         if fault is not None and fault.kind == "lost":

@@ -32,12 +32,6 @@ class Sir1Emulator(DeviceEmulator):
         self.ports = [0, 0]
         self._last: dict[str, bytes] = {}
 
-    def step(self) -> None:
-        for line in self.read_lines(0.05):
-            if self._stop.is_set():
-                return
-            self.handle(line)
-
     def handle(self, line: bytes) -> None:
         if not self.host_mode:
             return

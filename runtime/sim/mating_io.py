@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from runtime import geometry as G
+from runtime.mating_frames import MatingFrames
 from runtime.robots.sir1 import Unreachable
 
 try:                                  # the control engineer's error type, if present
@@ -43,7 +44,7 @@ def _ry(t: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-class SimMatingIO:
+class SimMatingIO(MatingFrames):
     """Drive `peg` (an end side, e.g. "PEG3_SIDE1", or a part name) into
     `hole_side` (e.g. "BLOCKS_SIDE4") on a SimCell, one cycle per move."""
 
@@ -52,18 +53,9 @@ class SimMatingIO:
         self.sim = sim
         cell = sim.cell
         self.peg_side = sim._end_side(peg)
-        self.hole_side = hole_side
-        if cell.sides[hole_side].kind != "hole":
-            raise ValueError(f"{hole_side} is not a hole")
+        self._init_frames(cell, self.peg_side, hole_side)
         self.cycle_s = float(cycle_s) if cycle_s else 1.0 / sim.sensor.rate_hz
         self.step_quantised = step_quantised
-        self.T_P_W = cell.T_P_W(self.peg_side)          # nominal, mm
-        self._W_P = G.inverse(self.T_P_W)
-        self.T_H_B = cell.side_in_base(hole_side)
-        self._B_H = G.inverse(self.T_H_B)
-        self._R_H_S = cell.T_H_S(hole_side)[:3, :3]
-        self._T_S_B_inv = G.inverse(cell.T_S_B.matrix())
-        self.unreachable_deg = 0.0
         self._fk_cache = (None, None)
         self.retarget()
 
