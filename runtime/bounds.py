@@ -81,7 +81,6 @@ _POSE = "assumed: the cell fits in 4 m around the base"
 
 CELL: tuple[Bound, ...] = (
     Bound("robot.tool.xyz[]", _L, -500.0, 500.0, "assumed: longer than the SIR-1's forearm (Table 4.1) makes no tool"),
-    Bound("robot.grip_force", _F, 0.0, 2000.0, "assumed: above the strongest parallel grippers a bench-top arm carries"),
     Bound("**.rpy[]", _A, -360.0, 360.0, "one turn either way"),
     Bound("sensor.force_range (fs6-120a)", _F, 0.0, 200.0, _THESIS_SENSOR, low_open=True),
     Bound("sensor.torque_range (fs6-120a)", _T, 0.0, 4.0, _THESIS_SENSOR, low_open=True),

@@ -300,7 +300,7 @@ class Cell:
     conveyor: Conveyor = Conveyor()
     # [strategies.NAME]: a strategy's parameters in this cell (runtime.control.strategy_params; tal tune writes them)
     strategies: dict[str, dict[str, float]] = field(default_factory=dict)
-    grip_force_n: float = 0.0      # the gripper's closing force ([robot] grip_force; 0: not given)
+    grip_force_n: float = 0.0      # the jaws' closing force: [gripper] grip_force (0: no gripper table)
     gripper: Gripper | None = None     # None: a rigid grasp (the part welded to the hand)
     rcc: Rcc | None = None             # None: no RCC described
 
@@ -560,7 +560,6 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
                        "strategies", "gripper", "rcc"})
     name = r.guard(lambda: _cell_name(r, data), "")
     robot_kind, tool = r.guard(lambda: _robot(r, data), ("sir1", Frame()))
-    grip = r.guard(lambda: r.number(r.table(data, "robot", ""), "grip_force", "robot", "force", 0.0), 0.0)
     sensor = r.guard(lambda: _sensor(r, data), None)
     on_flange = sensor is not None and sensor.on_flange
     T_S_B, T_C_B = r.guard(lambda: _frames(r, data, on_flange), (Frame(), Frame()))
@@ -574,6 +573,7 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
     lines = r.guard(lambda: _lines(r, data), Lines())
     conveyor = r.guard(lambda: _conveyor(r, data), Conveyor())
     gripper = r.guard(lambda: _gripper(r, data), None)
+    grip = gripper.grip_force_n if gripper is not None else 0.0   # one gripper, one force
     rcc = r.guard(lambda: _rcc(r, data), None)
     for oname, obj in objects.items():
         r.guard(lambda: _check_assembled(r, oname, obj, objects, sides), None)
@@ -675,6 +675,9 @@ def _cell_name(r: _Reader, data: dict) -> str:
 def _robot(r: _Reader, data: dict) -> tuple[str, Frame]:
     robot_t = r.table(data, "robot", "")
     r.known(robot_t, "robot", {"kind", "tool", "grip_force"})
+    if "grip_force" in robot_t:     # it was here in round 2's first cells: say where it went
+        r.problem("robot.grip_force", "the jaws' force is [gripper] grip_force (one gripper, one force); "
+                                      "move it there")
     kind = r.guard(lambda: _robot_kind(r, robot_t), "sir1")
     return kind, r.frame(robot_t, "tool", "robot")
 

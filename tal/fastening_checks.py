@@ -8,7 +8,7 @@
   error at the force limit, a warning at FORCETHR (no snap); an error when the hooks'
   strain passes the material's permissible strain (they would break).
 * SCREW and PUSH_TWIST: the grasp turns the part by friction, 2·μ·F_grip·r with the cell
-  model's [robot] grip_force: an error when it cannot carry TORQTHR (the part would slip).
+  model's [gripper] grip_force: an error when it cannot carry TORQTHR (the part would slip).
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def fastening_diagnostics(cell: Cell, verb: str, obj: str, held: Side, asm: Side
             out.append(Diagnostic(f"the grasp cannot carry TORQTHR {torque:g} N·m: {task.obj} slips in the fingers beyond "
                                   f"2·μ·F_grip·r = {carried:.3f} N·m (μ {o.friction:g}, grip_force "
                                   f"{cell.grip_force_n:g} N)", cs.get("TORQTHR", span),
-                                  "a lower TORQTHR, or a stronger gripper ([robot] grip_force in the cell model)"))
+                                  "a lower TORQTHR, or a stronger gripper ([gripper] grip_force in the cell model)"))
     return out
 
 
