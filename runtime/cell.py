@@ -74,7 +74,7 @@ class Limits:
             raise SafetyStop("torque_limit", f"|M| = {m:.3f} N·m at the sensor {during} (limit {self.torque_nm:g} N·m)")
 
 
-class Cell(Protocol):
+class CellBackend(Protocol):
     name: str                  # "sim" | "serial"
     cycle_s: float             # the control period (the sensor's data rate)
     force_range_n: float

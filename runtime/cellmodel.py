@@ -285,7 +285,7 @@ class Defaults:
 
 
 @dataclass(frozen=True)
-class Cell:
+class CellModel:
     name: str
     path: str
     robot_kind: str
@@ -519,7 +519,7 @@ def _nearest(word: str, choices) -> str | None:
     return m[0] if m else None
 
 
-def load_cell(path: str | Path) -> Cell:
+def load_cell(path: str | Path) -> CellModel:
     p = Path(path)
     shown = str(path)
     try:
@@ -534,8 +534,8 @@ def load_cell(path: str | Path) -> Cell:
     return loads_cell(text, shown)
 
 
-def loads_cell(text: str, path: str) -> Cell:
-    """The Cell of a cell model's TOML text (a file's, or an editor's unsaved buffer); CellModelError
+def loads_cell(text: str, path: str) -> CellModel:
+    """The CellModel of a cell model's TOML text (a file's, or an editor's unsaved buffer); CellModelError
     listing every problem found."""
     try:
         data = tomllib.loads(text)
@@ -553,8 +553,8 @@ def loads_cell(text: str, path: str) -> Cell:
     return parse_cell(data, path, text)
 
 
-def parse_cell(data: dict, path: str, text: str = "") -> Cell:
-    """The Cell of TOML data, or a CellModelError listing every problem found."""
+def parse_cell(data: dict, path: str, text: str = "") -> CellModel:
+    """The CellModel of TOML data, or a CellModelError listing every problem found."""
     r = _Reader(path, text)
     r.known(data, "", {"cell", "robot", "sensor", "frames", "defaults", "objects", "lines", "conveyor",
                        "strategies", "gripper", "rcc"})
@@ -581,7 +581,7 @@ def parse_cell(data: dict, path: str, text: str = "") -> Cell:
     strategies = r.guard(lambda: _strategies(r, data), {})
     if r.problems:
         raise CellModelError.of(r.problems)
-    return Cell(name, path, robot_kind, tool, sensor, T_S_B, T_C_B, defaults, objects, sides, lines, conveyor,
+    return CellModel(name, path, robot_kind, tool, sensor, T_S_B, T_C_B, defaults, objects, sides, lines, conveyor,
                 strategies, grip, gripper, rcc)
 
 

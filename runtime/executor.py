@@ -1,4 +1,4 @@
-"""The executor: runs a Plan on a Cell (simulated or serial), the same code for both.
+"""The executor: runs a Plan on a CellBackend (simulated or serial), the same code for both.
 
 Poses go to the cell as the plan has them, the flange's full pose in {B}
 (4×4, mm); the cell asks its robot for the joints.
@@ -29,7 +29,7 @@ import numpy as np
 
 from runtime import geometry, plan as P
 from runtime.robots.pose import rotvec_from_matrix, rotvec_to_matrix
-from runtime.cell import Cell, CellError, Limits, SafetyStop
+from runtime.cell import CellBackend, CellError, Limits, SafetyStop
 from runtime.interrupts import Terminated
 from runtime.recovery import RecoveryReport, Waypoint
 from runtime.trace import Trace
@@ -108,9 +108,9 @@ def between(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarray:
 
 
 class Executor:
-    def __init__(self, model, cell: Cell, trace: Trace | None = None, strategy: str | None = None,
+    def __init__(self, model, cell: CellBackend, trace: Trace | None = None, strategy: str | None = None,
                  on_cycle=None):
-        """model: the runtime.cellmodel.Cell the plan was made for; cell: the backend."""
+        """model: the runtime.cellmodel.CellModel the plan was made for; cell: the backend."""
         self.model = model
         self.cell = cell
         self.trace = trace or Trace(None)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import math
 
 from runtime import bounds
-from runtime.cellmodel import Cell, Side
+from runtime.cellmodel import CellModel, Side
 from runtime.units import UnitError, to_internal
 from tal.diagnostics import Diagnostic, Span, did_you_mean
 from tal.fastening_checks import fastening_diagnostics
@@ -56,7 +56,7 @@ class _State:
     freed: dict[str, int] = field(default_factory=dict)     # side -> line of the removal that emptied it
 
 
-def initial_state(cell: Cell) -> _State:
+def initial_state(cell: CellModel) -> _State:
     st = _State()
     for name, o in cell.objects.items():
         if o.location.kind in ("fixed", "assembled"):
@@ -73,7 +73,7 @@ def initial_state(cell: Cell) -> _State:
 
 
 class Checker:
-    def __init__(self, cell: Cell, lines: list[str]):
+    def __init__(self, cell: CellModel, lines: list[str]):
         self.cell = cell
         self.lines = lines
         self.state = initial_state(cell)
@@ -477,7 +477,7 @@ class Checker:
         return ", or ".join(ways)
 
 
-def standout_mm(cell: Cell, side: Side) -> float:
+def standout_mm(cell: CellModel, side: Side) -> float:
     """How far a held part's side stands out beyond the gripper's fingertips."""
     o = cell.objects[side.obj]
     g = o.grasp.matrix()

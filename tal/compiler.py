@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runtime.cellmodel import Cell, CellModelError, load_cell
+from runtime.cellmodel import CellModel, CellModelError, load_cell
 from runtime.plan import Plan
 from runtime.sourcefile import read_source, source_lines
 from tal.checker import Checker, Task
@@ -25,7 +25,7 @@ class Compilation:
     file: str
     text: str
     program: Program | None = None
-    cell: Cell | None = None
+    cell: CellModel | None = None
     cell_path: str = ""
     tasks: list[Task] = field(default_factory=list)
     plan: Plan | None = None
@@ -78,7 +78,7 @@ def resolve_cell(program: Program, file: str, cell_override: str | None) -> tupl
     return str(base / headers[0].path), diags
 
 
-def compile_text(text: str, file: str, cell_override: str | None = None, cell: Cell | None = None,
+def compile_text(text: str, file: str, cell_override: str | None = None, cell: CellModel | None = None,
                  check_reach: bool = True) -> Compilation:
     comp = Compilation(file, text)
     program, diags = parse(text)

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import re
 
-from runtime.cellmodel import Cell, Side
+from runtime.cellmodel import CellModel, Side
 from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, REMOVES, STRATEGIES, VERBS
 
 _OP = re.compile(r"(\.[A-Z]{2}\.|=)$")
 
 
-def complete_instruction(cell: Cell, state, before: str) -> list[tuple[str, int, str]]:
+def complete_instruction(cell: CellModel, state, before: str) -> list[tuple[str, int, str]]:
     """Completions of the word before the cursor: (text, start relative to the cursor, meta).
 
     `state` is the checker's assembly state before this line (tal.checker's _State).
@@ -31,7 +31,7 @@ def complete_instruction(cell: Cell, state, before: str) -> list[tuple[str, int,
     return [(t, -len(word), m) for t, m in _candidates(cell, state, up) if t.upper().startswith(word.upper())]
 
 
-def _candidates(cell: Cell, st, done: list[str]) -> list[tuple[str, str]]:
+def _candidates(cell: CellModel, st, done: list[str]) -> list[tuple[str, str]]:
     n = len(done)
     spec = VERBS.get(done[0]) if done else None
     if n == 0:
@@ -76,7 +76,7 @@ def _candidates(cell: Cell, st, done: list[str]) -> list[tuple[str, str]]:
     return out
 
 
-def _assembly_sides(cell: Cell, st, done: list[str], spec) -> list[Side]:
+def _assembly_sides(cell: CellModel, st, done: list[str], spec) -> list[Side]:
     """Sides of parts that can take the relation with the held side (and, where the state says, may)."""
     held = cell.sides.get(done[2])
     obj = done[1]
@@ -102,7 +102,7 @@ def _constraint_meta(name: str) -> str:
     return f"{cs.meaning} [{cs.unit}]" if cs.unit else cs.meaning
 
 
-def object_state(cell: Cell, st, name: str) -> str:
+def object_state(cell: CellModel, st, name: str) -> str:
     kind = cell.objects[name].location.kind
     if kind == "fixed":
         return "fixed"

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import math
 
-from runtime.cellmodel import Cell, Side
+from runtime.cellmodel import CellModel, Side
 from tal.diagnostics import Diagnostic, Span
 
 VERBS = ("FORCE_FIT", "PEG_RETAIN", "SCREW", "PUSH_TWIST")
 
 
-def fastening_diagnostics(cell: Cell, verb: str, obj: str, held: Side, asm: Side, params: dict, span: Span,
+def fastening_diagnostics(cell: CellModel, verb: str, obj: str, held: Side, asm: Side, params: dict, span: Span,
                           cs: dict[str, Span]) -> list[Diagnostic]:
     """The checker's diagnostics of one fastening instruction (`cs`: its constraints' spans)."""
     if verb not in VERBS:

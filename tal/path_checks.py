@@ -29,7 +29,7 @@ import numpy as np
 
 from runtime import footprint, geometry, plan as P
 from runtime.jaws import jaw_width_mm
-from runtime.cellmodel import Cell
+from runtime.cellmodel import CellModel
 from tal.checker import Task
 from tal.diagnostics import Diagnostic, Span
 
@@ -39,7 +39,7 @@ FINGER_MM = 8.0                # the fingers' thickness (runtime/sim/gripper.py)
 OPEN_MARGIN_MM = 3.0           # the open jaws beyond the widest part (the grasp capture)
 
 
-def path_diagnostics(cell: Cell, plan: P.Plan, tasks: list[Task],
+def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
                      settled: dict | None = None, world: dict | None = None) -> list[Diagnostic]:
     """settled: line → the pose the planner left that line's part at (where it rests after the
     release: a peg let go in an upward hole slides to the floor); else where it was let go.

@@ -13,14 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from runtime import plan as P
-from runtime.cellmodel import Cell
+from runtime.cellmodel import CellModel
 from tal.checker import Task
 from tal.diagnostics import Diagnostic, Span
 
 _TIMED = (P.Insert, P.Press, P.Pull)
 
 
-def plan_diagnostics(cell: Cell, plan: P.Plan, tasks: list[Task]) -> list[Diagnostic]:
+def plan_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task]) -> list[Diagnostic]:
     by_line = {t.line: t for t in tasks}
     diags: list[Diagnostic] = []
     for step in plan.steps:
@@ -57,7 +57,7 @@ def _timing(step: P.Step, task: Task) -> list[Diagnostic]:
     return out
 
 
-def _moments(cell: Cell, step: P.Step, task: Task) -> list[Diagnostic]:
+def _moments(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """The moment each force of the step makes at the sensor: |r × F| plus any torque about the axis."""
     if not task.sensed:
         return []
@@ -123,7 +123,7 @@ def _moment_stop(step: P.Step, task: Task) -> list[Diagnostic]:
     return out
 
 
-def _below_noise(cell: Cell, step: P.Step, task: Task) -> list[Diagnostic]:
+def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """Insertion thresholds (Whitney's, from the cell's angular_error, or the instruction's) that the
     sensor's 1σ noise crosses by itself: the strategy would take noise for contact."""
     s = cell.sensor

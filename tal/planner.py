@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from runtime import footprint, geometry, jaws, mechanics, plan as P
-from runtime.cellmodel import Cell, Side
+from runtime.cellmodel import CellModel, Side
 from tal.checker import Task, standout_mm
 from tal.diagnostics import Diagnostic, Span
 
@@ -39,7 +39,7 @@ class _World:
 
 @dataclass
 class _Ctx:
-    cell: Cell
+    cell: CellModel
     task: Task
     world: _World
     prims: list = field(default_factory=list)
@@ -467,7 +467,7 @@ EXPANSIONS = {
 }
 
 
-def initial_world(cell: Cell) -> _World:
+def initial_world(cell: CellModel) -> _World:
     w = _World()
     for name in cell.objects:
         w.poses[name] = cell.object_in_base(name)
@@ -477,7 +477,7 @@ def initial_world(cell: Cell) -> _World:
 class Planner:
     """Plans tasks in order, keeping where the parts are between calls (the REPL plans one at a time)."""
 
-    def __init__(self, cell: Cell):
+    def __init__(self, cell: CellModel):
         self.cell = cell
         self.world = initial_world(cell)
         # the parts standing in the cell now (not on the conveyor, not carried away)
@@ -531,7 +531,7 @@ class Planner:
                 raise PlanningError(f"{t.obj} at {t.asm_side} would overlap {other} by {depth:.1f} mm", at_side=True)
 
 
-def plan_tasks(cell: Cell, tasks: list[Task], cell_path: str,
+def plan_tasks(cell: CellModel, tasks: list[Task], cell_path: str,
                settled: dict[int, np.ndarray] | None = None) -> tuple[P.Plan, list[Diagnostic]]:
     """The plan of the tasks. `settled`, when given, gets each planned line's part pose where
     the planner leaves it (an inserted peg slid to its hole's floor), for the path check."""

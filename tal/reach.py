@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from runtime import plan as P
-from runtime.cellmodel import Cell
+from runtime.cellmodel import CellModel
 from runtime.robots.base import Unreachable
 from tal.diagnostics import Diagnostic, Span
 
@@ -38,7 +38,7 @@ def poses_of(plan: P.Plan):
             yield prim.line, prim.KIND.lower(), (round(x + dx * dist, 3), round(y + dy * dist, 3), round(z + dz * dist, 3), *last[3:])
 
 
-def reach_diagnostics(cell: Cell, plan: P.Plan, spans: dict | None = None) -> list[Diagnostic]:
+def reach_diagnostics(cell: CellModel, plan: P.Plan, spans: dict | None = None) -> list[Diagnostic]:
     """Diagnostics for unreachable poses; `spans` maps a line to its instruction's span (for the caret)."""
     spans = spans or {}
     robot = cell.robot

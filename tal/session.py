@@ -29,7 +29,7 @@ from typing import Callable
 
 from runtime import plan as P
 from runtime.cell import CellError
-from runtime.cellmodel import Cell
+from runtime.cellmodel import CellModel
 from runtime.executor import ASMFREE, MATFAIL, Executor, StepResult
 from runtime.sourcefile import SourceFileError, read_source, source_lines
 from runtime.interrupts import Terminated
@@ -102,7 +102,7 @@ class SessionError(Exception):
 
 
 class Session:
-    def __init__(self, cell: Cell, make_backend: Callable[[Cell], object], strategy: str | None = None,
+    def __init__(self, cell: CellModel, make_backend: Callable[[CellModel], object], strategy: str | None = None,
                  trace_path: str | None = None):
         self.cell = cell
         self.make_backend = make_backend

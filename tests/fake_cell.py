@@ -1,6 +1,6 @@
-"""A fast, deterministic Cell for executor tests: a rigid floor under the flange, a scripted presenter.
+"""A fast, deterministic CellBackend for executor tests: a rigid floor under the flange, a scripted presenter.
 
-Poses come and go as 4×4 flange poses (the Cell interface); `moves`, `servos`, `released_at`
+Poses come and go as 4×4 flange poses (the CellBackend interface); `moves`, `servos`, `released_at`
 and `pose()` give them as plan poses (x, y, z, roll, pitch, yaw), easy to compare.
 The force is a spring against a floor at `floor_z` (flange z, mm): F = k · penetration,
 straight up, pushing `lever_mm` off the sensor's axis (a moment |F| · lever); the presenter

@@ -1,4 +1,4 @@
-"""The serial cell behind the executor's Cell interface (runtime/cell.py): the
+"""The serial cell behind the executor's CellBackend interface (runtime/cell.py): the
 SIR-1 on one line, the FS6-120A on another, and optionally the object
 presentation system of §6 on a third (runtime.devices.presenter).
 

@@ -59,7 +59,7 @@ class SimWorld(World):
 
     def __init__(self, cell=None, seed: int = 0, *, sim=None, motion=None,
                  gripper_mm_per_step: float = GRIPPER_MM_PER_STEP):
-        """cell: a cell model (runtime.cellmodel.Cell) or the path of its TOML;
+        """cell: a cell model (runtime.cellmodel.CellModel) or the path of its TOML;
         seed: the simulation's (presentation scatter, vision error)."""
         from runtime.sim.cell import SimCell     # MuJoCo only when this world is chosen
         if sim is None:

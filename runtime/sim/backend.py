@@ -1,4 +1,4 @@
-"""The MuJoCo cell behind the executor's Cell interface (runtime/cell.py).
+"""The MuJoCo cell behind the executor's CellBackend interface (runtime/cell.py).
 
 Poses come as the flange's full pose in {B}; the cell's robot gives the joints
 (its solution nearest the present targets). Joint targets are always checked

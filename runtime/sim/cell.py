@@ -127,7 +127,7 @@ class SimCell:
     def from_cell(cls, cell, seed: int = 0, *, robot: Robot | None = None,
                   objects=None, holes=None, hole_facets: int = S.HOLE_FACETS,
                   sensor_noise_counts: float = 0.0, rcc: bool | None = None) -> "SimCell":
-        """Build the MuJoCo model of `cell` (a runtime.cellmodel.Cell).
+        """Build the MuJoCo model of `cell` (a runtime.cellmodel.CellModel).
 
         `seed` fixes the presentation scatter, the vision error and the
         sensor noise. The reduced scene for Monte-Carlo trials: `objects`

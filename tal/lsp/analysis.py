@@ -22,7 +22,7 @@ from typing import Iterator
 import numpy as np
 
 from runtime import plan as P
-from runtime.cellmodel import Cell
+from runtime.cellmodel import CellModel
 from tal.checker import Checker, Task, initial_state
 from tal.compiler import resolve_cell
 from tal.diagnostics import Diagnostic, Span, sort_key
@@ -189,7 +189,7 @@ class Snapshot:
 class Analysis:
     """The diagnostics of one program against one cell model, kept up to date edit by edit."""
 
-    def __init__(self, cell: Cell):
+    def __init__(self, cell: CellModel):
         self.cell = cell
         self.planner = Planner(cell)            # its memo of expansions outlives each run
         self._reach: dict[tuple, list[tuple[str, str | None, str]]] = {}

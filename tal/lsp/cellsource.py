@@ -3,15 +3,15 @@ from __future__ import annotations
 
 import re
 
-from runtime.cellmodel import Cell, load_cell, loads_cell
+from runtime.cellmodel import CellModel, load_cell, loads_cell
 
 
-def load_cell_text(text: str, path: str) -> Cell:
+def load_cell_text(text: str, path: str) -> CellModel:
     """A cell model from the text of its TOML (an editor's unsaved buffer); raises CellModelError."""
     return loads_cell(text, path)
 
 
-def load(path: str, buffer: str | None) -> Cell:
+def load(path: str, buffer: str | None) -> CellModel:
     return load_cell(path) if buffer is None else load_cell_text(buffer, path)
 
 
@@ -20,7 +20,7 @@ def _table_pattern(*keys: str) -> re.Pattern:
     return re.compile(rf"^[ \t]*\[[ \t]*{parts}[ \t]*\]", re.MULTILINE)
 
 
-def definition_line(text: str, cell: Cell, name: str) -> int | None:
+def definition_line(text: str, cell: CellModel, name: str) -> int | None:
     """The 1-based line of the TOML table that defines object or side `name`, or of its first mention."""
     if name in cell.objects:
         keys = ("objects", name)

@@ -1,11 +1,11 @@
 """What a word of a program means, as Markdown for the editor's hover: from the vocabulary and the cell model."""
 from __future__ import annotations
 
-from runtime.cellmodel import Cell, Obj, Side
+from runtime.cellmodel import CellModel, Obj, Side
 from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, VERBS
 
 
-def describe(word: str, cell: Cell | None) -> str | None:
+def describe(word: str, cell: CellModel | None) -> str | None:
     w = word.upper()
     if w in VERBS:
         v = VERBS[w]
@@ -26,7 +26,7 @@ def describe(word: str, cell: Cell | None) -> str | None:
     return None
 
 
-def _constraint(name: str, cell: Cell | None) -> str:
+def _constraint(name: str, cell: CellModel | None) -> str:
     c = CONSTRAINTS[name]
     unit = c.unit or ("a whole number" if c.integer else "a name")
     lines = [f"**{name}** (constraint) — {c.meaning}", "", f"- unit: {unit}"]
@@ -40,7 +40,7 @@ def _constraint(name: str, cell: Cell | None) -> str:
     return "\n".join(lines)
 
 
-def _defaults(name: str, cell: Cell | None) -> str:
+def _defaults(name: str, cell: CellModel | None) -> str:
     if cell is None:
         return ""
     d = cell.defaults
@@ -58,7 +58,7 @@ def _defaults(name: str, cell: Cell | None) -> str:
     }.get(name, "")
 
 
-def _range(name: str, cell: Cell | None) -> str:
+def _range(name: str, cell: CellModel | None) -> str:
     """The constraint's bounds as the checker applies them (runtime/bounds.py, the one table)."""
     from runtime import bounds
     from tal.vocabulary import STRATEGIES
@@ -70,7 +70,7 @@ def _range(name: str, cell: Cell | None) -> str:
     return ""
 
 
-def _object(o: Obj, cell: Cell) -> str:
+def _object(o: Obj, cell: CellModel) -> str:
     if o.shape == "cylinder":
         dims = f"cylinder ⌀{o.diameter_mm:g} mm × {o.length_mm:g} mm"
     else:

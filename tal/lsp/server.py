@@ -19,7 +19,7 @@ from lsprotocol import types as T
 from pygls.lsp.server import LanguageServer
 from pygls.uris import from_fs_path, to_fs_path
 
-from runtime.cellmodel import Cell, CellModelError
+from runtime.cellmodel import CellModel, CellModelError
 from tal.completion import complete_instruction
 from tal.diagnostics import Diagnostic, Span, sort_key
 from tal.lsp import cellsource
@@ -49,7 +49,7 @@ class TalLanguageServer(LanguageServer):
         self.debounce_s = DEBOUNCE_S
         self.parser = LineParser()
         self.programs: dict[str, ProgramDoc] = {}
-        self._cells: dict[str, tuple[object, Cell | CellModelError]] = {}
+        self._cells: dict[str, tuple[object, CellModel | CellModelError]] = {}
         self._lines: dict[str, tuple[int | None, list[str]]] = {}
 
     # ---------------------------------------------------------------- documents
@@ -75,7 +75,7 @@ class TalLanguageServer(LanguageServer):
         doc = self.workspace.text_documents.get(uri)
         return doc.source if doc is not None else None
 
-    def cell(self, path: str) -> Cell | CellModelError:
+    def cell(self, path: str) -> CellModel | CellModelError:
         """The cell model at path, from its open buffer if the editor has one; loaded again only when it changed."""
         buffer = self._open_buffer(path)
         try:
@@ -85,7 +85,7 @@ class TalLanguageServer(LanguageServer):
         hit = self._cells.get(path)
         if hit is None or hit[0] != sig:
             try:
-                value: Cell | CellModelError = cellsource.load(path, buffer)
+                value: CellModel | CellModelError = cellsource.load(path, buffer)
             except CellModelError as exc:
                 value = exc
             hit = self._cells[path] = (sig, value)
@@ -195,7 +195,7 @@ class TalLanguageServer(LanguageServer):
                 return m.group(0), m.start() + 1, m.end() + 1
         return None
 
-    def cell_of(self, uri: str) -> Cell | None:
+    def cell_of(self, uri: str) -> CellModel | None:
         doc = self.programs.get(uri)
         return doc.analysis.cell if doc is not None and doc.analysis is not None else None
 
@@ -284,7 +284,7 @@ def _cell_model_changed(ls: TalLanguageServer, uri: str, delay: float | None = N
 
 # -------------------------------------------------------------------- completion
 
-def _kind(word: str, cell: Cell) -> T.CompletionItemKind:
+def _kind(word: str, cell: CellModel) -> T.CompletionItemKind:
     w = word.strip().split(".")[0]
     if w in VERBS:
         return T.CompletionItemKind.Keyword
