@@ -87,8 +87,12 @@ def test_an_rcc_turns_the_part_about_its_centre_at_its_angular_stiffness(rcc_onl
 
 
 def test_the_part_pivots_elastically_in_the_pads_then_slips_and_stays_turned(thesis_cell):
-    sim, _ = held_peg(thesis_cell, rcc=False)
-    g = thesis_cell.gripper
+    # A 40 N grip: its slip moment (0.2 N·m) is one a brief overload turns by degrees, not by
+    # tens of them (at the cell's 350 N, 1.5 x 1.75 N·m for 50 ms spins the part 70°).
+    import dataclasses
+    cell = dataclasses.replace(thesis_cell, gripper=dataclasses.replace(thesis_cell.gripper, grip_force_n=40.0))
+    sim, _ = held_peg(cell, rcc=False)
+    g = cell.gripper
     slip_x, _ = compliance.slip_moments_nm(g)
     before = part_in_wrist(sim)
     m_small = 0.5 * slip_x
