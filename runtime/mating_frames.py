@@ -1,7 +1,9 @@
-"""The frames every mating IO needs, from the cell model: the peg in the wrist, the hole in the base and the sensor.
+"""What every mating IO shares: the frames from the cell model (the peg in the wrist, the hole
+in the base and the sensor), the joints for a peg-tip pose and the cycle's move.
 
-Shared by the simulator's and the serial devices' MatingIO so that both see one
-{P}, one {H} and one R_H^S (thesis §4.2, §5.3.1).
+The simulator's MatingIO (runtime/sim/mating_io.py) and the serial devices'
+(runtime/devices/mating_io.py) are this class plus how they reach the cell: both see one
+{P}, one {H} and one R_H^S (thesis §4.2, §5.3.1), and one construction of the joints.
 
 The sensor is where the cell model mounts it: under the fixture ({S} = T_S_B,
 fixed; it reads the load the parts put on the block) or at the flange ({S} is
@@ -11,12 +13,31 @@ put on the flange, the opposite of what the part exerts on the hole's part).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from runtime import geometry as G
+from runtime.robots.base import Unreachable
+
+
+def _rz(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 class MatingFrames:
+    """The shared half of a MatingIO. A subclass sets `target` ({P} in {H}, 4×4 mm) and gives:
+    `_robot()` (the runtime.robots Robot), `_five_joints()` (the SIR-1's own model, whose
+    ik(x, y, z, roll, pitch) takes the hand pose five joints can make, or None for an arm
+    that makes any pose), `_present_joints()` (what the arm holds to when a pose is out of
+    reach), `_servo(q)` (one control cycle towards the joints q) and `_update_cf()`."""
+
     def _init_frames(self, cell, peg_side: str, hole_side: str) -> None:
         if cell.sides[hole_side].kind != "hole":
             raise ValueError(f"{hole_side} is not a hole")
@@ -42,3 +63,55 @@ class MatingFrames:
             return -np.concatenate([w[:3] @ r, w[3:] @ r]) + 0.0
         r = self._R_H_S
         return np.concatenate([w[:3] @ r, w[3:] @ r]) + 0.0       # {S} -> {H}: R_S^H^T · w
+
+    # ------------------------------------------------------------ the cycle
+    def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
+             drx_deg: float = 0.0, dry_deg: float = 0.0, drz_deg: float = 0.0) -> None:
+        """As MatingIO.move: the peg-tip target shifted in {H} (rotations about the {H} axes
+        through the tip), its joints (joints_for) and one control cycle towards them.
+        `drz_deg` also turns the part about {H} z through the tip (a pin pattern's yaw: the
+        roll joint when the hand points down)."""
+        t = G.moved_in_frame(self.target, dx_mm, dy_mm, dz_mm, drx_deg, dry_deg)
+        if drz_deg:
+            t[:3, :3] = G.rot_z(drz_deg) @ t[:3, :3]
+        self.target = t
+        self._servo(self.joints_for(t))
+        self._update_cf()
+
+    def joints_for(self, tip_in_hole: np.ndarray) -> np.ndarray:
+        """Joint angles that put the peg frame at this pose of {H}: the solution nearest the
+        present joints; with five joints (the SIR-1), the nearest pose they can take: the hand
+        can pitch only in the arm's vertical plane and roll about its approach, so a tilt out
+        of that plane is left out and its size kept in `unreachable_deg` (the target keeps
+        the whole command, so a later opposite tilt undoes it). Out of reach: the present
+        joints (stay)."""
+        rm = self._five_joints()
+        want = self.T_H_B @ tip_in_hole                 # {P} in {B}
+        if rm is None:
+            try:
+                return self._robot().nearest(want @ self._W_P, self._present_joints()).joints_deg
+            except Unreachable:
+                return self._present_joints()
+        r_d = want[:3, :3] @ self._W_P[:3, :3]           # wanted {W} rotation, maybe tilted sideways
+        n, o, a = r_d[:, 0], r_d[:, 1], r_d[:, 2]
+        reach_w = self.T_P_W[:3, 3]                      # the tip in {W}
+        p_w = want[:3, 3] - r_d @ reach_w
+        for _ in range(2):                               # θ1 depends on where the wrist ends up
+            t1 = math.atan2(p_w[1], p_w[0])
+            c1, s1 = math.cos(t1), math.sin(t1)
+            t5 = math.atan2(-s1 * n[0] + c1 * n[1], -s1 * o[0] + c1 * o[1])    # eq. 4.20
+            t234 = math.atan2(c1 * a[0] + s1 * a[1], a[2])                    # eq. 4.21
+            # the reachable rotation Rz(θ1)·Ry(θ234)·Rz(θ5) (sir1.py's FK)
+            r = _rz(t1) @ _ry(t234) @ _rz(t5)
+            p_w = want[:3, 3] - r @ reach_w
+        cos_err = (np.trace(r.T @ r_d) - 1.0) / 2.0
+        self.unreachable_deg = math.degrees(math.acos(max(-1.0, min(1.0, cos_err))))
+        try:
+            q = rm.ik(p_w[0], p_w[1], p_w[2], math.degrees(t1 - t5), math.degrees(t234))
+        except Unreachable:
+            return self._present_joints()
+        return self._quantised(q)
+
+    def _quantised(self, q: np.ndarray) -> np.ndarray:
+        """The IK's joints as the IO commands them (the sim may round them to whole motor steps)."""
+        return q

@@ -12,7 +12,8 @@ from runtime import plan as P
 from runtime.cell import CellError, SafetyStop
 from runtime.devices import backend as backend_mod
 from runtime.devices import presenter_protocol as pp
-from runtime.devices.backend import SerialBackend, SerialMatingIO, cycle_time, presenter_beside
+from runtime.devices.backend import SerialBackend, cycle_time, presenter_beside
+from runtime.devices.mating_io import SerialMatingIO
 from runtime.emulators.cell import EmulatedCell
 from runtime.emulators.world import KinematicWorld
 from runtime.robots.sir1 import default_model

@@ -71,13 +71,13 @@ from runtime import plan as P
 from runtime.cell import CellError, Limits, SafetyStop
 from runtime.interrupts import uninterrupted
 from runtime.conveyor import CANNOT_TRACK_SERIAL, presentation_bound_s
-from runtime.mating_frames import MatingFrames
 from runtime.robots.sir1 import Unreachable
 
 from . import astek_protocol as ap
 from . import sir1_protocol as sp
 from .astek import AstekDriver
 from .errors import DeviceDisconnected, DeviceError, DeviceTimeout, LimitExceeded, ProtocolError, StaleData
+from .mating_io import SerialMatingIO
 from .presenter import PresenterDriver
 from .presenter_protocol import Refusal
 from .sir1 import Sir1Driver
@@ -485,102 +485,3 @@ def _describe(exc: DeviceError) -> str:
     what = exc.device or "device"
     cmd = f" ({exc.command})" if exc.command else ""
     return f"{what} {kind}{cmd}: {exc.args[0]}"
-
-
-# ====================================================================== mating
-
-
-class SerialMatingIO(MatingFrames):
-    """The MatingIO of runtime/control/io.py over the serial cell, with the
-    conventions of runtime.sim.mating_io.SimMatingIO exactly:
-
-    * move(): the peg-tip target shifted in {H} (rotations about the {H} axes
-      through the tip), the nearest pose five joints can take (the same
-      construction as SimMatingIO.joints_for), IK, then whole motor steps:
-      one servo cycle. Sub-step commands accumulate in the target, so a slow
-      motion still moves, a step at a time (§5.3.2's resolution).
-    * depth_mm(): from the commanded steps through FK and the nominal T_P^W.
-    * wrench(): the FS6-120A's reading turned into {H} (R_S^H, §5.3.1), the
-      force the peg exerts on the hole part, moments about the peg tip:
-      pressing down reads Fz < 0. The sensor can move its moment point only
-      along its positive axes, in whole mm (CF x 0..500): we set CF Z to the
-      tip's height in {S} and update it as the peg goes in, as §5.3.1 says;
-      the host adds the rest (the tip's x, y in {S}, the sub-mm part of z)
-      with the rigid-body rule M_tip = M_cf - (p_tip - p_cf) x F.
-    """
-
-    def __init__(self, backend: SerialBackend, peg_side: str, hole_side: str, cf_step_mm: float = 1.0):
-        cell = backend.model
-        self._init_frames(cell, peg_side, hole_side)
-        self.b = backend
-        self.robot = backend.robot
-        self.cycle_s = backend.cycle_s
-        self.cf_step_mm = float(cf_step_mm)
-        backend.verify_position()
-        self.target = self.tip_in_hole()
-        self._update_cf()
-
-    # ------------------------------------------------------------ state
-    def tip_in_hole(self, joints_deg=None) -> np.ndarray:
-        """{P} in {H} (4x4 mm) by FK of these joints (default: the commanded steps)."""
-        q = self.b.joints_deg() if joints_deg is None else joints_deg
-        return self._B_H @ np.asarray(self.robot.fk(q).matrix) @ self.T_P_W
-
-    def _tip_in_sensor_mm(self) -> np.ndarray:
-        return (self._T_S_B_inv @ self.T_H_B @ self.tip_in_hole()[:, 3])[:3]
-
-    # ------------------------------------------------------ the interface
-    def wrench(self) -> np.ndarray:
-        w, cf_z = self.b.reading()
-        f = w[:3]
-        lever_m = (self._tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
-        m = w[3:] - np.cross(lever_m, f)
-        r = self._R_H_S
-        return np.concatenate([f @ r, m @ r]) + 0.0
-
-    def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
-             drx_deg: float = 0.0, dry_deg: float = 0.0) -> None:
-        t = self.target = G.moved_in_frame(self.target, dx_mm, dy_mm, dz_mm, drx_deg, dry_deg)
-        q = self.joints_for(t)
-        steps = self.robot.joints_to_steps(q)
-        bad = self.robot.step_violations(steps) or self.robot.joint_violations(self.robot.steps_to_joints(steps))
-        if bad:
-            raise SafetyStop("joint_limit", f"mating target not sent: {'; '.join(v.message() for v in bad)}")
-        self.b.servo_steps(steps)
-        self._update_cf()
-
-    def depth_mm(self) -> float:
-        return float(-self.tip_in_hole()[2, 3])
-
-    def time_s(self) -> float:
-        return self.b.time_s()
-
-    # ------------------------------------------------------------ helpers
-    def joints_for(self, tip_in_hole: np.ndarray) -> np.ndarray:
-        """Joint angles that put the peg frame at this pose of {H}, as near as
-        five joints can (the construction of SimMatingIO.joints_for)."""
-        want = self.T_H_B @ tip_in_hole
-        r_d = want[:3, :3] @ self._W_P[:3, :3]
-        n, o, a = r_d[:, 0], r_d[:, 1], r_d[:, 2]
-        reach_w = self.T_P_W[:3, 3]
-        p_w = want[:3, 3] - r_d @ reach_w
-        for _ in range(2):                               # θ1 depends on where the wrist ends up
-            t1 = math.atan2(p_w[1], p_w[0])
-            c1, s1 = math.cos(t1), math.sin(t1)
-            t5 = math.atan2(-s1 * n[0] + c1 * n[1], -s1 * o[0] + c1 * o[1])    # eq. 4.20
-            t234 = math.atan2(c1 * a[0] + s1 * a[1], a[2])                    # eq. 4.21
-            r = G.rot_z(math.degrees(t1)) @ G.rot_y(math.degrees(t234)) @ G.rot_z(math.degrees(t5))
-            p_w = want[:3, 3] - r @ reach_w
-        cos_err = (np.trace(r.T @ r_d) - 1.0) / 2.0
-        self.unreachable_deg = math.degrees(math.acos(max(-1.0, min(1.0, cos_err))))
-        try:
-            return self.robot.ik(p_w[0], p_w[1], p_w[2], math.degrees(t1 - t5), math.degrees(t234))
-        except Unreachable:
-            return self.b.joints_deg()                   # stay: beyond the arm's reach
-
-    def _update_cf(self) -> None:
-        """CF Z to the tip's height in {S} when it has moved by cf_step_mm."""
-        z = int(round(min(max(self._tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
-        if abs(z - self.b._cf_z) >= self.cf_step_mm:
-            self.b._sensor(self.b.fs.change_frame, 3, z)
-            self.b._cf_z = z

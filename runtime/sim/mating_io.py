@@ -12,37 +12,17 @@ A strategy sees the cell as the thesis's host program saw it:
     nominal T_P^W — what the robot knows, not where the peg really is (the
     backlash and the grasp error are invisible to it).
 
-The SIR-1 has five joints: the hand can pitch only in the arm's vertical
-plane and roll about its approach. A commanded tilt out of that plane cannot
-be made; move() makes the nearest reachable pose and keeps the unreachable
-part in `unreachable_deg` (the target keeps the whole command, so a later
-opposite tilt undoes it). A six-joint arm makes every tilt.
+The SIR-1 has five joints: move() makes the nearest pose they can take
+(runtime/mating_frames.py's joints_for, shared with the serial cell's
+runtime/devices/mating_io.py); a six-joint arm makes every tilt.
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from runtime import geometry as G
+from runtime.control.io import StaleSensorError
 from runtime.mating_frames import MatingFrames
-from runtime.robots.base import Unreachable
-
-try:                                  # the control engineer's error type, if present
-    from runtime.control.io import StaleSensorError
-except ImportError:                   # pragma: no cover - io.py is part of the project
-    class StaleSensorError(RuntimeError):
-        pass
-
-
-def _rz(t: float) -> np.ndarray:
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(t: float) -> np.ndarray:
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 class SimMatingIO(MatingFrames):
@@ -112,18 +92,10 @@ class SimMatingIO(MatingFrames):
     def over_range(self) -> bool:
         return self.sim.sensor.over_range
 
-    def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
-             drx_deg: float = 0.0, dry_deg: float = 0.0, drz_deg: float = 0.0) -> None:
-        """As MatingIO.move; `drz_deg` also turns the part about {H} z through the tip (a pin
-        pattern's yaw: the roll joint when the hand points down)."""
-        t = G.moved_in_frame(self.target, dx_mm, dy_mm, dz_mm, drx_deg, dry_deg)
-        if drz_deg:
-            t[:3, :3] = G.rot_z(drz_deg) @ t[:3, :3]
-        self.target = t
-        q = self.joints_for(t)
+    def _servo(self, q: np.ndarray) -> None:
+        """One control cycle: the servo targets to q, the cycle simulated."""
         self.sim.command_joints_deg(q)
         self.sim.advance(self.cycle_s)
-        self._update_cf()
 
     def depth_mm(self) -> float:
         return float(-self.tip_in_hole()[2, 3])
@@ -138,36 +110,19 @@ class SimMatingIO(MatingFrames):
         return max((float(np.hypot(px, py)) for px, py in pattern), default=0.0) if len(pattern) > 1 else 0.0
 
     # ------------------------------------------------------------ helpers
-    def joints_for(self, tip_in_hole: np.ndarray) -> np.ndarray:
-        """Joint angles that put the peg frame at this pose of {H}: the solution nearest
-        the present targets; on the SIR-1, as near as five joints can (see the module notes)."""
-        rm = self.sim.sir1
-        want = self.T_H_B @ tip_in_hole                 # {P} in {B}
-        if rm is None:
-            try:
-                return self.sim.robot.nearest(want @ self._W_P, self.sim.joint_targets_deg()).joints_deg
-            except Unreachable:
-                return self.sim.joint_targets_deg()      # stay: beyond the arm's reach
-        r_d = want[:3, :3] @ self._W_P[:3, :3]           # wanted {W} rotation, maybe tilted sideways
-        n, o, a = r_d[:, 0], r_d[:, 1], r_d[:, 2]
-        reach_w = self.T_P_W[:3, 3]                      # the tip in {W}
-        p_w = want[:3, 3] - r_d @ reach_w
-        for _ in range(2):                               # θ1 depends on where the wrist ends up
-            t1 = math.atan2(p_w[1], p_w[0])
-            c1, s1 = math.cos(t1), math.sin(t1)
-            t5 = math.atan2(-s1 * n[0] + c1 * n[1], -s1 * o[0] + c1 * o[1])    # eq. 4.20
-            t234 = math.atan2(c1 * a[0] + s1 * a[1], a[2])                    # eq. 4.21
-            # the reachable rotation Rz(θ1)·Ry(θ234)·Rz(θ5) (sir1.py's FK)
-            r = _rz(t1) @ _ry(t234) @ _rz(t5)
-            p_w = want[:3, 3] - r @ reach_w
-        cos_err = (np.trace(r.T @ r_d) - 1.0) / 2.0
-        self.unreachable_deg = math.degrees(math.acos(max(-1.0, min(1.0, cos_err))))
-        try:
-            q = rm.ik(p_w[0], p_w[1], p_w[2], math.degrees(t1 - t5), math.degrees(t234))
-        except Unreachable:
-            return self.sim.joint_targets_deg()          # stay: beyond the arm's reach
+    def _robot(self):
+        return self.sim.robot
+
+    def _five_joints(self):
+        return self.sim.sir1
+
+    def _present_joints(self) -> np.ndarray:
+        return self.sim.joint_targets_deg()
+
+    def _quantised(self, q: np.ndarray) -> np.ndarray:
         if self.step_quantised:
-            q = rm.steps_to_joints(rm.joints_to_steps(q))
+            rm = self.sim.sir1
+            return rm.steps_to_joints(rm.joints_to_steps(q))
         return q
 
     def _update_cf(self) -> None:

@@ -1,0 +1,98 @@
+"""Bench trials before and after a speed-up are bit-identical: record a set of trials, then compare.
+
+    nice -n 10 python tools/trial_identity.py --write before.jsonl      # on the old code
+    nice -n 10 python tools/trial_identity.py --check before.jsonl      # on the new code
+
+The trials: PEG3 into BLOCKS_SIDE4 at the cell's real conditions (programs/peg_in_hole.tal:
+20 mm deep, SPEED 5, the plan's eq. 3.3-3.4 thresholds), both strategies ("thesis",
+"admittance"), three trials from each of two seeds, on the reduced scene and on the whole
+cell (every hole cut): 24 trials. Each is run_one's TrialOutcome as
+runtime.campaign.outcome_record writes it to a campaign's results file, compared field by
+field with the wall_* fields aside. JSON floats round-trip exactly (repr), so equal records
+are equal bits. The trials run in one process, in a fixed order, as a campaign's worker does.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from runtime.bench import SimTrialFactory, draw_trials, run_one  # noqa: E402
+from runtime.campaign import outcome_record  # noqa: E402
+from runtime.control.params import InsertParams  # noqa: E402
+
+PARAMS = InsertParams(obj="PEG3", peg_side="PEG3_SIDE1", depth_mm=20.0, mx_th_nm=0.015, my_th_nm=0.015,
+                      fx_th_n=2.07, fy_th_n=2.07, timeout_s=60.0, speed_mm_s=5.0)
+SEEDS = (5, 11)
+PER_SEED = 3
+STRATEGIES = ("thesis", "admittance")
+
+
+def records(scenes=("reduced", "whole")):
+    for scene in scenes:
+        f = SimTrialFactory(reduced=scene == "reduced")
+        for seed in SEEDS:
+            for spec in draw_trials(PER_SEED, seed=seed):
+                for strategy in STRATEGIES:
+                    key = json.dumps({"scene": scene, "seed": seed, "trial": spec.index, "strategy": strategy})
+                    t0 = time.process_time()
+                    rec = outcome_record(key, run_one(f, PARAMS, strategy, spec))
+                    rec["cpu_s"] = time.process_time() - t0
+                    yield rec
+
+
+def comparable(rec: dict) -> dict:
+    return {k: v for k, v in rec.items() if not k.startswith("wall_") and k != "cpu_s"}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--write", metavar="FILE", help="record the trials (JSON lines)")
+    g.add_argument("--check", metavar="FILE", help="run the trials and compare with FILE's")
+    ap.add_argument("--scene", choices=("reduced", "whole"), help="only this scene (default: both)")
+    a = ap.parse_args(argv)
+    scenes = (a.scene,) if a.scene else ("reduced", "whole")
+    if a.write:
+        with open(a.write, "w", encoding="utf-8") as out:
+            for rec in records(scenes):
+                out.write(json.dumps(rec) + "\n")
+                out.flush()
+                print(rec["key"], rec["failure"] or "inserted", f"{rec['time_s']:.2f} s sim, {rec['cpu_s']:.2f} CPU s")
+        return 0
+    with open(a.check, encoding="utf-8") as f:
+        want = {json.dumps(r["key"], sort_keys=True): r for r in map(json.loads, f) if r["key"]["scene"] in scenes}
+    bad = 0
+    sim_s = cpu_s = ref_cpu = 0.0
+    for rec in records(scenes):
+        k = json.dumps(rec["key"], sort_keys=True)
+        ref = want.pop(k, None)
+        sim_s += rec["time_s"]
+        cpu_s += rec["cpu_s"]
+        ref_cpu += ref["cpu_s"] if ref else 0.0
+        if ref is None:
+            print(f"{k}: not in {a.check}")
+            bad += 1
+            continue
+        diff = [f for f in sorted(set(comparable(rec)) | set(comparable(ref))) if rec.get(f) != ref.get(f)]
+        if diff:
+            bad += 1
+            print(f"{k}: DIFFERS in {', '.join(diff)}")
+            for fld in diff:
+                print(f"    {fld}: {ref.get(fld)!r} -> {rec.get(fld)!r}")
+        else:
+            print(f"{k}: identical ({rec['cpu_s']:.2f} CPU s, was {ref['cpu_s']:.2f})")
+    for k in want:
+        print(f"{k}: in {a.check}, not run")
+        bad += 1
+    print(f"{'ALL IDENTICAL' if not bad else f'{bad} DIFFER'}; {sim_s:.1f} s simulated in {cpu_s:.1f} CPU s "
+          f"({sim_s / cpu_s:.2f}x real time per CPU second; the reference's run took {ref_cpu:.1f} CPU s)")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
