@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -35,6 +36,7 @@ STRATEGIES = ("thesis", "admittance")
 def records(scenes=("reduced", "whole")):
     for scene in scenes:
         f = SimTrialFactory(reduced=scene == "reduced")
+        f(draw_trials(1, seed=SEEDS[0])[0])          # build the cell outside the timings (a trial is pure)
         for seed in SEEDS:
             for spec in draw_trials(PER_SEED, seed=seed):
                 for strategy in STRATEGIES:
@@ -49,6 +51,13 @@ def comparable(rec: dict) -> dict:
     return {k: v for k, v in rec.items() if not k.startswith("wall_") and k != "cpu_s"}
 
 
+def speed_line(speed: dict) -> str:
+    """Simulated seconds per CPU second (time.process_time) of each scene's trials, the cell built before."""
+    load = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    return "; ".join(f"{s}: {sim:.1f} s simulated in {cpu:.1f} CPU s = {sim / cpu:.2f}x real time per CPU second"
+                     for s, (sim, cpu) in speed.items()) + f" (load {load} on {os.cpu_count()} cores)"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     g = ap.add_mutually_exclusive_group(required=True)
@@ -58,22 +67,25 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     scenes = (a.scene,) if a.scene else ("reduced", "whole")
     if a.write:
+        speed = {s: [0.0, 0.0] for s in scenes}
         with open(a.write, "w", encoding="utf-8") as out:
             for rec in records(scenes):
                 out.write(json.dumps(rec) + "\n")
                 out.flush()
+                speed[rec["key"]["scene"]][0] += rec["time_s"]
+                speed[rec["key"]["scene"]][1] += rec["cpu_s"]
                 print(rec["key"], rec["failure"] or "inserted", f"{rec['time_s']:.2f} s sim, {rec['cpu_s']:.2f} CPU s")
+        print(speed_line(speed))
         return 0
     with open(a.check, encoding="utf-8") as f:
         want = {json.dumps(r["key"], sort_keys=True): r for r in map(json.loads, f) if r["key"]["scene"] in scenes}
     bad = 0
-    sim_s = cpu_s = ref_cpu = 0.0
+    speed = {s: [0.0, 0.0] for s in scenes}          # simulated s, CPU s
     for rec in records(scenes):
         k = json.dumps(rec["key"], sort_keys=True)
         ref = want.pop(k, None)
-        sim_s += rec["time_s"]
-        cpu_s += rec["cpu_s"]
-        ref_cpu += ref["cpu_s"] if ref else 0.0
+        speed[rec["key"]["scene"]][0] += rec["time_s"]
+        speed[rec["key"]["scene"]][1] += rec["cpu_s"]
         if ref is None:
             print(f"{k}: not in {a.check}")
             bad += 1
@@ -89,8 +101,8 @@ def main(argv=None) -> int:
     for k in want:
         print(f"{k}: in {a.check}, not run")
         bad += 1
-    print(f"{'ALL IDENTICAL' if not bad else f'{bad} DIFFER'}; {sim_s:.1f} s simulated in {cpu_s:.1f} CPU s "
-          f"({sim_s / cpu_s:.2f}x real time per CPU second; the reference's run took {ref_cpu:.1f} CPU s)")
+    print("ALL IDENTICAL" if not bad else f"{bad} DIFFER")
+    print(speed_line(speed))
     return 1 if bad else 0
 
 

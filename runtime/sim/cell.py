@@ -109,6 +109,19 @@ class SimCell:
         self._hole_arrays, self._probes = scene._hole_arrays, scene._probes
         self._part_names, self._part_bodies, self._part_radius = scene._part_names, scene._part_bodies, scene._part_radius
         self._part_placed, self._probe_part = scene._part_placed, scene._probe_part
+        # per hole, in {H} (m): how far off the axis and how far above and below the bore a
+        # probe may be to turn the rings, and how deep its end is down the bore past the chamfer
+        self._hole_limits = [(h.geometry.outer + 0.02, -h.geometry.depth - 0.05, -h.geometry.chamfer - 0.5 * MM)
+                             for h in self._holes]
+        # _turn_holes' sieve: the usable lateral distance squared and the lowest usable z, widened
+        self._hole_sieve = np.array([(lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9)
+                                     for lat, below, _ in self._hole_limits]).reshape(-1, 2)
+        # _turn_holes' sieve: each hole's origin and axis (world, m), the usable lateral distance
+        # squared and the lowest usable z (m), both widened by far more than rounding
+        self._hole_sieve = [(tuple(h.T[:3, 3].tolist()), tuple(h.T[:3, 2].tolist()),
+                             (lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9))
+                            for h, (lat, below, _) in zip(self._holes, self._hole_limits)]
+        self._placed_changed()
         self._on_sensor, self._fs6_span, self._dead_load = scene._on_sensor, scene._fs6_span, scene._dead_load
         self._sensor_mass, self._sensor_com, self._T_S = scene._sensor_mass, scene._sensor_com, scene._T_S
         self.data = mujoco.MjData(self.model)
@@ -255,47 +268,67 @@ class SimCell:
         """Turn each hole's rings to face the part end probing it (hole.py), and
         switch its mouth (top ring, chamfer, corners) off while that end is
         down the bore with no other part about: the mouth cannot be touched
-        then, and it is two thirds of the hole's facets."""
+        then, and it is two thirds of the hole's facets.
+
+        It runs at every sensor period, so the tables that change only when a part
+        is placed or parked are kept by _placed_changed, and the arithmetic on the
+        probes is numpy's on the same arrays as ever (the turn must not change by a
+        bit: a trial is a pure function of its seed)."""
         if not self._holes:
             return
         d = self.data
-        bodies, local = self._probes
         hp = self._hole_arrays
-        placed = self._part_placed
-        pts = np.empty((0, 3))
+        bodies, local, part_bodies, radius = self._live
+        pts = None
         if len(bodies):
-            keep = placed[self._probe_part]
-            bodies, local = bodies[keep], local[keep]
-            if len(bodies):
-                R = d.xmat[bodies].reshape(-1, 3, 3)
-                pts = d.xpos[bodies] + (R @ local[:, :, None])[:, :, 0]
-        centres = d.xpos[self._part_bodies[placed]]
-        radius = self._part_radius[placed]
+            R = d.xmat[bodies].reshape(-1, 3, 3)
+            pts = d.xpos[bodies] + (R @ local[:, :, None])[:, :, 0]
+        centres = d.xpos[part_bodies]
         # Cheap cull: which holes have a placed part anywhere near them?
-        near = np.zeros(len(self._holes), bool)
+        todo = ~hp["mouth_on"]
         if len(centres):
-            gap = np.linalg.norm(centres[None, :, :] - hp["o"][:, None, :], axis=2)
+            x = centres[None, :, :] - hp["o"][:, None, :]
+            gap = np.sqrt(np.add.reduce(x * x, axis=2))            # np.linalg.norm(x, axis=2)
             near = (gap < hp["cull"][:, None] + radius[None, :]).any(axis=1)
-        for k in np.flatnonzero(near | ~hp["mouth_on"]):
+            if pts is not None:
+                near &= hp["mouth_on"]
+                # Of those with their mouth on, only a hole with a usable probe (below) changes: a
+                # sieve in plain floats, with a margin, leaves the others out (it only saves work).
+                probes = pts.tolist()
+                for k in near.nonzero()[0].tolist():
+                    (ox, oy, oz), (ax, ay, az), (lat2, below) = self._hole_sieve[k]
+                    for px, py, pz in probes:
+                        dx, dy, dz = px - ox, py - oy, pz - oz
+                        z = dx * ax + dy * ay + dz * az
+                        if below < z < 0.05 + 1e-9 and dx * dx + dy * dy + dz * dz - z * z < lat2:
+                            break
+                    else:
+                        near[k] = False
+            todo |= near
+        for k in todo.nonzero()[0].tolist():
             h = self._holes[k]
+            limits = self._hole_limits[k]
             mouth_on = True
-            if len(pts):
+            if pts is not None:
                 rel = (pts - hp["o"][k]) @ hp["R"][k]                      # probes in {H}
                 lateral = np.hypot(rel[:, 0], rel[:, 1])
-                usable = (lateral < h.geometry.outer + 0.02) & (rel[:, 2] < 0.05) \
-                    & (rel[:, 2] > -h.geometry.depth - 0.05)
-                if usable.any():
-                    idx = np.flatnonzero(usable)
-                    # the end at or nearest the entrance (not the far end of the same part)
-                    i = idx[np.argmin(lateral[idx] + np.maximum(rel[idx, 2], 0.0))]
-                    if lateral[i] > 1e-9:
+                lat, z = lateral.tolist(), rel[:, 2].tolist()
+                # the usable ends; of those, the one at or nearest the entrance (not the far end of the same part)
+                best, i = None, -1
+                for j in range(len(lat)):
+                    if lat[j] < limits[0] and z[j] < 0.05 and z[j] > limits[1]:
+                        score = lat[j] + max(z[j], 0.0)
+                        if best is None or score < best:
+                            best, i = score, j
+                if i >= 0:
+                    if lat[i] > 1e-9:
                         self.model.body_quat[h.body] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
-                    if rel[i, 2] < -h.geometry.chamfer - 0.5 * MM:
+                    if z[i] < limits[2]:
                         # the end is down the bore; is any other part about the mouth?
                         crel = (centres - hp["o"][k]) @ hp["R"][k]
                         about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
                             & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) \
-                            & (self._part_bodies[placed] != bodies[i])
+                            & (part_bodies != bodies[i])
                         mouth_on = bool(about.any())
             if mouth_on != h.mouth_on:
                 self.model.geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
@@ -303,8 +336,13 @@ class SimCell:
                 hp["mouth_on"][k] = mouth_on
 
     def _placed_changed(self) -> None:
-        """Keep the table of parts that take part in contacts (not parked) current."""
-        self._part_placed = np.array([self._objects[n].state != "parked" for n in self._part_names], bool)
+        """Keep the table of parts that take part in contacts (not parked) current, and
+        what _turn_holes takes from it: the placed parts' probes (bodies, centres in the
+        body), their bodies and bounding radii."""
+        self._part_placed = placed = np.array([self._objects[n].state != "parked" for n in self._part_names], bool)
+        bodies, local = self._probes
+        keep = placed[self._probe_part] if len(bodies) else np.zeros(0, bool)
+        self._live = (bodies[keep], local[keep], self._part_bodies[placed], self._part_radius[placed])
 
     # ------------------------------------------------------------ the arm
     def arm_joints_deg(self) -> np.ndarray:
