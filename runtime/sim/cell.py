@@ -125,6 +125,8 @@ class SimCell:
         self._on_sensor, self._fs6_span, self._dead_load = scene._on_sensor, scene._fs6_span, scene._dead_load
         self._sensor_mass, self._sensor_com, self._T_S = scene._sensor_mass, scene._sensor_com, scene._T_S
         self.data = mujoco.MjData(self.model)
+        # the force and torque sensors' slots in sensordata (a view: MjData keeps its buffers)
+        self._fs6_view = self.data.sensordata[self._fs6_span[0]:self._fs6_span[1]]
         self.gripper = gripper_mod.Gripper.of(self.model, cell)
         self.compliance = compliance_mod.ComplianceState(self.model, self._compliance)
         self._acc = np.zeros(6)
@@ -220,15 +222,14 @@ class SimCell:
         apart at about μ·v), and the mean is what the momentum balance — and
         a strain gauge behind its filter — gives."""
         m, d = self.model, self.data
-        sd, lo, hi = d.sensordata, self._fs6_span[0], self._fs6_span[1]
-        acc = self._acc
+        load, acc, step = self._fs6_view, self._acc, mujoco.mj_step
         due = self.sensor.next_sample_s - 1e-12
         mounts = self.mounts
         for _ in range(int(n)):
             if mounts.active:
                 mounts.before_step(m, d)
-            mujoco.mj_step(m, d)
-            acc += sd[lo:hi]
+            step(m, d)
+            acc += load
             self._nacc += 1
             if d.time >= due:
                 self._events()

@@ -182,7 +182,7 @@ class ComplianceState:
         q = data.qpos[self._pad_qpos]
         rest = self._model.qpos_spring[self._pad_qpos]
         limit = self._slip_nm / self._pad_k
-        over = np.abs(q - rest) > limit
+        over = abs(q - rest) > limit
         if over.any():
             self._model.qpos_spring[self._pad_qpos] = np.where(over, q - np.sign(q - rest) * limit, rest)
 

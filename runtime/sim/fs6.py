@@ -59,8 +59,9 @@ class FS6:
         load = np.asarray(load, float)
         if self.noise_counts:
             load = load + self._noise()
-        self._over = bool(np.any(np.abs(load) > self.range))
-        self._raw = np.clip(load, -self.range, self.range)
+        rng = self.range
+        self._over = bool((np.abs(load) > rng).any())
+        self._raw = np.minimum(np.maximum(load, -rng), rng)       # np.clip's arithmetic, without its wrapper
         self.sample_time_s = time_s
         # The next reading is one period after this one was due, so the rate holds on average.
         while self.next_sample_s <= time_s + 1e-12:

@@ -53,9 +53,12 @@ def square_half_side(radius: float, chamfer: float) -> float:
     return radius + chamfer + max(0.001, 0.1 * radius)
 
 
+_Z = np.array([0.0, 0.0, 1.0])
+
+
 def _zquat(angle: float) -> np.ndarray:
     q = np.zeros(4)
-    mujoco.mju_axisAngle2Quat(q, np.array([0.0, 0.0, 1.0]), angle)
+    mujoco.mju_axisAngle2Quat(q, _Z, angle)
     return q
 
 
