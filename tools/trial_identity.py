@@ -3,6 +3,10 @@
     nice -n 10 python tools/trial_identity.py --write before.jsonl      # on the old code
     nice -n 10 python tools/trial_identity.py --check before.jsonl      # on the new code
 
+tools/trial_identity_b99c563.jsonl is the record of main b99c563 (MuJoCo 4.2.0, numpy 2.4.6,
+on the project's x86-64 machine): the code a background campaign ran. Bits depend on those
+versions and the CPU, so on another machine record the old code there first.
+
 The trials: PEG3 into BLOCKS_SIDE4 at the cell's real conditions (programs/peg_in_hole.tal:
 20 mm deep, SPEED 5, the plan's eq. 3.3-3.4 thresholds), both strategies ("thesis",
 "admittance"), three trials from each of two seeds, on the reduced scene and on the whole

@@ -119,8 +119,9 @@ class SimCell:
         # _turn_holes' sieve: each hole's origin and axis (world, m), the usable lateral distance
         # squared and the lowest usable z (m), both widened by far more than rounding
         self._hole_sieve = [(tuple(h.T[:3, 3].tolist()), tuple(h.T[:3, 2].tolist()),
-                             (lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9))
-                            for h, (lat, below, _) in zip(self._holes, self._hole_limits)]
+                             (lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9), cull)
+                            for h, (lat, below, _), cull in zip(self._holes, self._hole_limits,
+                                                                self._hole_arrays["cull"].tolist())]
         self._placed_changed()
         self._on_sensor, self._fs6_span, self._dead_load = scene._on_sensor, scene._fs6_span, scene._dead_load
         self._sensor_mass, self._sensor_com, self._T_S = scene._sensor_mass, scene._sensor_com, scene._T_S
@@ -279,34 +280,40 @@ class SimCell:
             return
         d = self.data
         hp = self._hole_arrays
-        bodies, local, part_bodies, radius = self._live
+        bodies, local, part_bodies, radius, radius_l = self._live
         pts = None
         if len(bodies):
             R = d.xmat[bodies].reshape(-1, 3, 3)
             pts = d.xpos[bodies] + (R @ local[:, :, None])[:, :, 0]
         centres = d.xpos[part_bodies]
-        # Cheap cull: which holes have a placed part anywhere near them?
-        todo = ~hp["mouth_on"]
-        if len(centres):
-            x = centres[None, :, :] - hp["o"][:, None, :]
-            gap = np.sqrt(np.add.reduce(x * x, axis=2))            # np.linalg.norm(x, axis=2)
-            near = (gap < hp["cull"][:, None] + radius[None, :]).any(axis=1)
-            if pts is not None:
-                near &= hp["mouth_on"]
-                # Of those with their mouth on, only a hole with a usable probe (below) changes: a
-                # sieve in plain floats, with a margin, leaves the others out (it only saves work).
-                probes = pts.tolist()
-                for k in near.nonzero()[0].tolist():
-                    (ox, oy, oz), (ax, ay, az), (lat2, below) = self._hole_sieve[k]
-                    for px, py, pz in probes:
-                        dx, dy, dz = px - ox, py - oy, pz - oz
-                        z = dx * ax + dy * ay + dz * az
-                        if below < z < 0.05 + 1e-9 and dx * dx + dy * dy + dz * dz - z * z < lat2:
-                            break
-                    else:
-                        near[k] = False
-            todo |= near
-        for k in todo.nonzero()[0].tolist():
+        # Which holes to look at: those with their mouth off (it may come back on), and those with a
+        # placed part anywhere near (the cull: |centre - origin| < cull + radius, in plain floats, the
+        # same sums as np.linalg.norm's) and a probe that may be usable. A hole with its mouth on and
+        # no usable probe is left as it is by the exact test below, so skipping it changes nothing;
+        # the sieve has a margin far beyond rounding.
+        mouth = hp["mouth_on"]
+        todo = []
+        cs = centres.tolist()
+        probes = pts.tolist() if pts is not None else ()
+        for k, ((ox, oy, oz), (ax, ay, az), (lat2, below), cull) in enumerate(self._hole_sieve):
+            if not mouth[k]:
+                todo.append(k)
+                continue
+            if not probes:
+                continue
+            for (cx, cy, cz), r in zip(cs, radius_l):
+                dx, dy, dz = cx - ox, cy - oy, cz - oz
+                if math.sqrt(dx * dx + dy * dy + dz * dz) < cull + r:
+                    break
+            else:
+                continue                                   # no placed part near
+            for px, py, pz in probes:
+                dx, dy, dz = px - ox, py - oy, pz - oz
+                z = dx * ax + dy * ay + dz * az
+                if below < z < 0.05 + 1e-9 and dx * dx + dy * dy + dz * dz - z * z < lat2:
+                    todo.append(k)
+                    break
+        for k in todo:
             h = self._holes[k]
             limits = self._hole_limits[k]
             mouth_on = True
@@ -326,11 +333,14 @@ class SimCell:
                         self.model.body_quat[h.body] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
                     if z[i] < limits[2]:
                         # the end is down the bore; is any other part about the mouth?
-                        crel = (centres - hp["o"][k]) @ hp["R"][k]
-                        about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
-                            & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) \
-                            & (part_bodies != bodies[i])
-                        mouth_on = bool(about.any())
+                        others = part_bodies != bodies[i]
+                        if others.any():
+                            crel = (centres - hp["o"][k]) @ hp["R"][k]
+                            about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
+                                & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) & others
+                            mouth_on = bool(about.any())
+                        else:
+                            mouth_on = False
             if mouth_on != h.mouth_on:
                 self.model.geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
                 h.mouth_on = mouth_on
@@ -343,7 +353,8 @@ class SimCell:
         self._part_placed = placed = np.array([self._objects[n].state != "parked" for n in self._part_names], bool)
         bodies, local = self._probes
         keep = placed[self._probe_part] if len(bodies) else np.zeros(0, bool)
-        self._live = (bodies[keep], local[keep], self._part_bodies[placed], self._part_radius[placed])
+        radius = self._part_radius[placed]
+        self._live = (bodies[keep], local[keep], self._part_bodies[placed], radius, radius.tolist())
 
     # ------------------------------------------------------------ the arm
     def arm_joints_deg(self) -> np.ndarray:
