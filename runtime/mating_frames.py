@@ -14,6 +14,7 @@ put on the flange, the opposite of what the part exerts on the hole's part).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -63,6 +64,24 @@ class MatingFrames:
             return -np.concatenate([w[:3] @ r, w[3:] @ r]) + 0.0
         r = self._R_H_S
         return np.concatenate([w[:3] @ r, w[3:] @ r]) + 0.0       # {S} -> {H}: R_S^H^T · w
+
+    target: np.ndarray
+
+    # -- what each IO gives (abstract: SimMatingIO and SerialMatingIO implement them)
+    def _robot(self) -> Any:
+        raise NotImplementedError
+
+    def _five_joints(self) -> Any:
+        raise NotImplementedError
+
+    def _present_joints(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _servo(self, q: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _update_cf(self) -> None:
+        raise NotImplementedError
 
     # ------------------------------------------------------------ the cycle
     def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
