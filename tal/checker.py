@@ -15,9 +15,8 @@ from runtime import bounds
 from runtime.cellmodel import CellModel, Side
 from runtime.units import UnitError, to_internal
 from tal.diagnostics import Diagnostic, Span, did_you_mean
-from tal.fastening_checks import fastening_diagnostics
 from tal.syntax import Constraint, Instruction, Program, Word
-from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, REMOVES, STRATEGIES, VERBS
+from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, STRATEGIES, VERBS
 
 
 _EXAMPLE = "SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 GUARDED FORCETHR.EQ. 8.0"
@@ -148,7 +147,7 @@ class Checker:
             # the executor stops every motion at the cell's force_limit: a FORCETHR at or above it
             # (an insertion threshold, a press force, a pull limit) could never be honoured
             what = ("the insertion would be stopped before its threshold"
-                    if verb in ("SIMP_PEG_IN_HOLE", "MULT_PEG_IN_HOLE")
+                    if spec is not None and spec.inserts
                     else "every motion is stopped at that limit, so this force could never be reached")
             self.error(f"FORCETHR of {params['FORCETHR']:g} N is not below the cell's safety force limit "
                        f"({cell.defaults.force_limit_n:g} N): {what}",
@@ -156,10 +155,11 @@ class Checker:
 
         if spec and obj and side and asm and side.obj == obj.name and relation in spec.relations:
             self._kinds(ins, spec, verb, side, asm, relation)
-            self._geometry(ins, verb, obj, side, asm, params)
+            self._geometry(ins, spec, obj, side, asm, params)
             if not any(d.severity == "error" for d in self.diags[before:]):
-                self.diags.extend(fastening_diagnostics(cell, verb, obj.name, side, asm, params, ins.span,
-                                                        {c.name.text: c.span for c in ins.constraints}))
+                spans = {c.name.text: c.span for c in ins.constraints}
+                for check in spec.check_functions():     # the verb's own check-time physics
+                    self.diags.extend(check(cell, spec, obj.name, side, asm, params, ins.span, spans))
         ok = not any(d.severity == "error" for d in self.diags[before:]) and bool(spec and obj and side and asm)
         sensed = asm is not None and self._felt(asm.obj)
         deps = self._depends_on(obj.name, asm) if ok else ()     # the assembly before this task
@@ -328,34 +328,34 @@ class Checker:
             self.error(f"{relation} needs two faces, but {s.name} is {_a(s.kind)}", bad.span,
                        "use FIT for a peg and a hole")
 
-    def _geometry(self, ins, verb, obj, side: Side, asm: Side, params: dict):
-        cell = self.cell
+    def _geometry(self, ins, spec, obj, side: Side, asm: Side, params: dict):
+        cell, verb = self.cell, spec.name
         span = Span(ins.side.span.line, ins.side.span.column, ins.asm_side.span.end_line, ins.asm_side.span.end_column)
         if side.kind in ("end", "hole") and asm.kind in ("end", "hole") and side.kind != asm.kind:
             peg, hole = (side, asm) if side.kind == "end" else (asm, side)
             # only a press fit, or a retainer made to spring over its peg, may be larger than its hole
-            interference = verb == "FORCE_FIT" or (verb == "PEG_RETAIN" and cell.objects[side.obj].interference_ok)
+            interference = spec.fit == "interference" or (spec.fit == "retainer" and cell.objects[side.obj].interference_ok)
             if peg.diameter_mm >= hole.diameter_mm and not interference:
                 self.error(f"{peg.name} (d = {peg.diameter_mm:.3f} mm) cannot fit {hole.name} (D = {hole.diameter_mm:.3f} mm)",
                            span, "the peg must be smaller than the hole; a press fit is FORCE_FIT")
-            if verb == "FORCE_FIT" and peg.diameter_mm < hole.diameter_mm:
-                self.error(f"FORCE_FIT needs an interference, but {peg.name} (d = {peg.diameter_mm:.3f} mm) is smaller than "
+            if spec.fit == "interference" and peg.diameter_mm < hole.diameter_mm:
+                self.error(f"{verb} needs an interference, but {peg.name} (d = {peg.diameter_mm:.3f} mm) is smaller than "
                            f"{hole.name} (D = {hole.diameter_mm:.3f} mm)", span, "a clearance fit is SIMP_PEG_IN_HOLE")
             if peg.count != hole.count or (peg.count > 1 and sorted(peg.pattern_mm) != sorted(hole.pattern_mm)):
                 self.error(f"{peg.name} has {peg.count} pin(s) but {hole.name} has {hole.count} hole(s) in another pattern"
                            if peg.count != hole.count else f"the pins of {peg.name} do not line up with the holes of {hole.name}",
                            span)
-            elif verb == "MULT_PEG_IN_HOLE" and peg.count < 2:
-                self.error(f"MULT_PEG_IN_HOLE needs several pins, but {peg.name} has one", ins.side.span,
+            elif peg.count < spec.min_pins:
+                self.error(f"{verb} needs several pins, but {peg.name} has one", ins.side.span,
                            "a single peg is SIMP_PEG_IN_HOLE")
-            if verb == "SCREW":
+            if spec.threaded:
                 if not (peg.thread_pitch_mm and hole.thread_pitch_mm):
-                    self.error(f"SCREW needs two threads, but {(peg if not peg.thread_pitch_mm else hole).name} has no thread_pitch",
+                    self.error(f"{verb} needs two threads, but {(peg if not peg.thread_pitch_mm else hole).name} has no thread_pitch",
                                span)
                 elif abs(peg.thread_pitch_mm - hole.thread_pitch_mm) > 1e-6:
                     self.error(f"thread pitches differ: {peg.name} {peg.thread_pitch_mm:g} mm, {hole.name} {hole.thread_pitch_mm:g} mm", span)
-            if verb == "PUSH_TWIST" and not hole.twist_deg and "ANGLE" not in params:
-                self.error(f"PUSH_TWIST needs a twist: {hole.name} has none in the cell model and no ANGLE is given",
+            if spec.twists and not hole.twist_deg and "ANGLE" not in params:
+                self.error(f"{verb} needs a twist: {hole.name} has none in the cell model and no ANGLE is given",
                            span, "add ANGLE.EQ. 30 deg")
             depth = params.get("DEPTH")
             if depth is not None and hole.kind == "hole" and depth > hole.depth_mm:
@@ -391,12 +391,12 @@ class Checker:
                 where = f" (removed on line {st.removed[obj]})" if obj in st.removed else ""
                 self.error(f"{obj} is not in the assembly{where}: {verb} removes a part that is there", ins.obj.span)
                 return False
-            needed = REMOVES.get(verb)
+            needed = spec.placed_by
             placer = st.placed_by.get(obj)
             if needed and placer != needed:
                 self.error(f"{verb} removes a part placed by {needed}, but {obj} was placed by {placer or 'the cell model'}", ins.obj.span)
                 return False
-            if verb == "RMV_LOC_PIN" and self.cell.objects[obj].location.kind == "fixed":
+            if self.cell.objects[obj].location.kind == "fixed":
                 self.error(f"{obj} is fixed in the cell and cannot be removed", ins.obj.span)
                 return False
         if asm is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 
 from runtime.cellmodel import CellModel, Side
-from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, REMOVES, STRATEGIES, VERBS
+from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, STRATEGIES, VERBS
 
 _OP = re.compile(r"(\.[A-Z]{2}\.|=)$")
 
@@ -42,7 +42,7 @@ def _candidates(cell: CellModel, st, done: list[str]) -> list[tuple[str, str]]:
             if spec.takes == "presented":
                 fit = [o for o in names if cell.objects[o].location.kind == "presented" and o not in st.in_assembly]
             else:
-                placed_by = REMOVES.get(done[0])
+                placed_by = spec.placed_by
                 fit = [o for o in names if o in st.in_assembly and cell.objects[o].location.kind != "fixed"
                        and (placed_by is None or st.placed_by.get(o) == placed_by)]
             names = fit or names

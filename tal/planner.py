@@ -1,6 +1,6 @@
 """The task planner (thesis Fig 2.4): each checked task -> robot-level primitives.
 
-One expansion function per verb. Every expansion follows the same outline:
+One expansion function per verb, named by the verb's record in tal/vocabulary.py. Every expansion follows the same outline:
 fetch (REQ/GNT, §6), grasp, transfer, orient and position so that the held
 side's frame {P} meets the assembly side's frame {H} (eq. 4.5), mate with the
 verb's own force primitive, release, retract. Numbers come from the cell
@@ -22,6 +22,7 @@ from runtime import footprint, geometry, jaws, mechanics, plan as P
 from runtime.cellmodel import CellModel, Side
 from tal.checker import Task, standout_mm
 from tal.diagnostics import Diagnostic, Span
+from tal.vocabulary import VERBS
 
 
 class PlanningError(Exception):
@@ -206,7 +207,7 @@ def _contact_margin(c: _Ctx) -> float:
     return max(o.location.noise_mm, c.cell.objects[c.target.obj].location.noise_mm, MIN_OVERTRAVEL_MM)
 
 
-def release_and_retract(c: _Ctx, depth_mm: float, up: float):
+def release_and_retract(c: _Ctx, up: float):
     c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
     c.emit(P.Mated, obj=c.task.obj, side=c.task.obj_side, relation=c.task.relation, asm_side=c.task.asm_side)
     c.move_to_target(up, "retract")
@@ -249,7 +250,7 @@ def _fetch_and_mate(c: _Ctx, depth: float, contact_force: float, mate):
     up = position(c)
     contact(c, up, contact_force)
     mate()
-    release_and_retract(c, depth, up)
+    release_and_retract(c, up)
     settle(c, depth)
 
 
@@ -375,11 +376,11 @@ def force_fit(c: _Ctx):
 
 def rmv_loc_pin(c: _Ctx):
     pick_assembled(c)
-    _pull_out(c, _engaged_mm(c))
-    _take_away(c, c.approach_mm())
+    pull_out(c, _engaged_mm(c))
+    take_away(c, c.approach_mm())
 
 
-def _pull_out(c: _Ctx, engaged: float):
+def pull_out(c: _Ctx, engaged: float):
     """Free the part from its side: a force-limited PULL while it is engaged (GUARDED), then lift it clear."""
     pose = c.world.poses[c.task.obj]
     if c.guarded:
@@ -395,7 +396,7 @@ def _engaged_mm(c: _Ctx) -> float:
     return max(0.0, float(-(geometry.inverse(c.target_in_base()) @ side_b)[2, 3]))
 
 
-def _take_away(c: _Ctx, up: float):
+def take_away(c: _Ctx, up: float):
     put = _conveyor_put_pose(c)
     c.move_to_object(put, up, "away")
     c.move_to_object(put, 0.0, "put_down")
@@ -419,7 +420,7 @@ def _place(c: _Ctx, hold_force: float | None = None, dwell: tuple[float, str] | 
                speed_mm_s=c.mate_speed, timeout_s=c.timeout, why="hold")
     if dwell is not None:
         c.emit(P.Dwell, seconds=dwell[0], action=dwell[1])
-    release_and_retract(c, 0.0, up)
+    release_and_retract(c, up)
     settle(c, 0.0)
 
 
@@ -444,27 +445,11 @@ def weld_sold(c: _Ctx):
 
 def rmv_temp_sup(c: _Ctx):
     pick_assembled(c)
-    _pull_out(c, 0.0)
-    _take_away(c, c.approach_mm())
+    pull_out(c, 0.0)
+    take_away(c, c.approach_mm())
 
 
-REMOVALS = ("RMV_LOC_PIN", "RMV_TEMP_SUP")
 CLEARANCE_TOL_MM = 0.05     # parts may touch (a sheet resting on a support), not interpenetrate
-
-EXPANSIONS = {
-    "SIMP_PEG_IN_HOLE": simp_peg_in_hole,
-    "PUSH_TWIST": push_twist,
-    "MULT_PEG_IN_HOLE": mult_peg_in_hole,
-    "PEG_RETAIN": peg_retain,
-    "SCREW": screw,
-    "FORCE_FIT": force_fit,
-    "RMV_LOC_PIN": rmv_loc_pin,
-    "FLIP_OVER": flip_over,
-    "PROV_TEMP_SUP": prov_temp_sup,
-    "CRIP_SHT": crip_sht,
-    "RMV_TEMP_SUP": rmv_temp_sup,
-    "WELD_SOLD": weld_sold,
-}
 
 
 def initial_world(cell: CellModel) -> _World:
@@ -499,7 +484,7 @@ class Planner:
             before = world.poses[t.obj]
             ctx = _Ctx(cell, t, world, cache=self._poses)
             try:
-                EXPANSIONS[t.verb](ctx)
+                VERBS[t.verb].expand(ctx)     # the verb's expansion, named by its record
             except PlanningError:
                 world.poses[t.obj] = before
                 raise
@@ -508,7 +493,7 @@ class Planner:
         else:
             prims = tuple(_relined(p, t.line) for p in hit[0])
             world.poses[t.obj] = hit[1]
-        if t.verb in REMOVALS:
+        if VERBS[t.verb].removes:
             self.placed.discard(t.obj)
         else:
             self._clearance(t, host)

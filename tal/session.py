@@ -41,6 +41,7 @@ from tal.parser import parse
 from tal.planner import Planner, PlanningError, planning_diagnostic
 from tal.plan_checks import plan_diagnostics
 from tal.reach import reach_diagnostics
+from tal.vocabulary import VERBS
 
 FILE_LABEL = "<repl>"
 
@@ -383,7 +384,7 @@ class Session:
         rows = []
         mated = {}      # object -> (its side, the assembly side) of the task that put it there
         for a in self.accepted:
-            if a.task.verb in ("RMV_LOC_PIN", "RMV_TEMP_SUP"):
+            if VERBS[a.task.verb].removes:
                 mated.pop(a.task.obj, None)
             else:
                 mated[a.task.obj] = (a.task.obj_side, a.task.asm_side)

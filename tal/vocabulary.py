@@ -6,7 +6,9 @@ fully specified").
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, replace
+from typing import Callable
 
 from runtime.units import DEFAULT_UNIT
 
@@ -60,48 +62,112 @@ _GUARDED_ONLY = ("FORCETHR", "SPEED", "TIMEOUT")
 
 @dataclass(frozen=True)
 class VerbSpec:
+    """One verb, everything TAL knows of it: the checker, the planner, the REPL, the editor's
+    completion and hover all read it from here. A new verb is a record given to register() and
+    its expansion function (the planner's outline: tal/planner.py)."""
+    name: str
     relations: tuple[str, ...]
     # allowed (held side kind, assembly side kind) pairs
     kinds: tuple[tuple[str, str], ...]
     modifiers: tuple[str, ...]
     constraints: tuple[str, ...]
-    takes: str             # "presented": the part comes from the conveyor; "assembled": it is in the assembly
+    takes: str             # "presented": the part comes from the conveyor; "assembled": it is in the assembly (a removal)
     meaning: str
+    # "module:function" (or the function) that expands a checked task into primitives: fn(ctx)
+    expansion: str | Callable
     free_ignores: tuple[str, ...] = ()   # constraints that only a GUARDED execution uses
+    placed_by: str | None = None         # a removal: the verb that must have placed the part (None: any)
+    # how a peg and its hole may compare: "clearance" (the peg smaller), "interference" (the
+    # peg larger: a press fit), "retainer" (larger when the part's interference_ok says it springs over)
+    fit: str = "clearance"
+    min_pins: int = 1                    # pins the held part must have (several: a pattern at once)
+    threaded: bool = False               # both sides need one thread pitch
+    twists: bool = False                 # the hole's twist_deg, or ANGLE, gives the twist
+    inserts: bool = False                # FORCETHR is an insertion threshold (an Insert primitive)
+    # check-time physics of the verb, "module:function"s called as fn(cell, spec, obj, held, asm,
+    # params, span, constraint spans) -> [Diagnostic] once the instruction is otherwise clean
+    checks: tuple[str | Callable, ...] = ()
+
+    @property
+    def removes(self) -> bool:
+        """The part leaves the assembly (and goes back to the conveyor)."""
+        return self.takes == "assembled"
+
+    def expand(self, ctx) -> None:
+        _resolve(self.expansion)(ctx)
+
+    def check_functions(self) -> list[Callable]:
+        return [_resolve(c) for c in self.checks]
 
 
-VERBS: dict[str, VerbSpec] = {
-    "SIMP_PEG_IN_HOLE": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED",), _MATING, "presented",
-                                 "insert a peg into a hole under force control (§5.3.3)"),
-    "PUSH_TWIST": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "TORQTHR", "DEPTH", "SPEED", "TIMEOUT", "ANGLE"),
-                           "presented", "push a spigot into its socket and twist it to lock (bayonet)"),
-    "MULT_PEG_IN_HOLE": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED",), _MATING, "presented",
-                                 "insert several pins of one part into a matching pattern of holes at once"),
-    "PEG_RETAIN": VerbSpec(("FIT",), (("hole", "end"), ("end", "hole")), ("GUARDED",), ("FORCETHR", "DEPTH", "SPEED", "TIMEOUT"),
-                           "presented", "push a retainer (clip, retaining pin) onto or into an assembled part"),
-    "SCREW": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "TORQTHR", "DEPTH", "SPEED", "TIMEOUT"),
-                      "presented", "drive a threaded part into a threaded hole to a tightening torque"),
-    "FORCE_FIT": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "DEPTH", "SPEED", "TIMEOUT"),
-                          "presented", "press a part into an interference fit"),
-    "RMV_LOC_PIN": VerbSpec(("FIT",), (("end", "hole"),), ("GUARDED", "FREE_MOVE"), _REMOVING,
-                            "assembled", "pull a locating pin out of its hole and take it away", _GUARDED_ONLY),
-    "FLIP_OVER": VerbSpec(("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _PLACING,
-                          "presented", "turn a part over and place it with its side on a face", _GUARDED_ONLY),
-    "PROV_TEMP_SUP": VerbSpec(("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _PLACING,
-                              "presented", "place a temporary support", _GUARDED_ONLY),
-    "CRIP_SHT": VerbSpec(("AGAINST",), (("face", "face"),), ("GUARDED",), ("FORCETHR", "SPEED", "TIMEOUT", "DWELL"),
-                         "presented", "lay a sheet on a face and crimp it down with a force"),
-    "RMV_TEMP_SUP": VerbSpec(("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _REMOVING,
-                             "assembled", "take a temporary support away", _GUARDED_ONLY),
-    "WELD_SOLD": VerbSpec(("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), ("FORCETHR", "SPEED", "TIMEOUT", "DWELL"),
-                          "presented", "hold a part in place on a face while it is welded or soldered"),
-}
-VERBS = {name: replace(v, constraints=v.constraints + SCHEDULING) for name, v in VERBS.items()}
+def _resolve(ref: str | Callable) -> Callable:
+    """A registry reference: the function itself, or "module:function" imported when first used
+    (the planner imports this module, so the registry cannot import the planner)."""
+    if callable(ref):
+        return ref
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(module), attr)
 
-# Verbs whose parts leave the assembly, and which verb must have placed them.
-REMOVES = {"RMV_LOC_PIN": None, "RMV_TEMP_SUP": "PROV_TEMP_SUP"}
+
+VERBS: dict[str, VerbSpec] = {}
+
+
+def register(spec: VerbSpec) -> VerbSpec:
+    """Add a verb to the language (it takes the scheduler's constraints too); returns its record."""
+    if spec.name in VERBS:
+        raise ValueError(f"the verb {spec.name} is already registered")
+    unknown = [w for w in spec.relations if w not in RELATIONS] + [w for w in spec.modifiers if w not in MODIFIERS] \
+        + [w for w in spec.constraints if w not in CONSTRAINTS]
+    if unknown or spec.takes not in ("presented", "assembled") or spec.fit not in ("clearance", "interference", "retainer"):
+        raise ValueError(f"verb {spec.name}: unknown words {unknown}, takes {spec.takes!r} or fit {spec.fit!r}")
+    spec = replace(spec, constraints=spec.constraints + tuple(c for c in SCHEDULING if c not in spec.constraints))
+    VERBS[spec.name] = spec
+    return spec
+
+
+def unregister(name: str) -> None:
+    """Take a verb out of the language (a test's toy verb)."""
+    VERBS.pop(name)
+
+
+_PLAN = "tal.planner:"
+_FASTENING = "tal.fastening_checks:"
+
+for _spec in (
+    VerbSpec("SIMP_PEG_IN_HOLE", ("FIT",), (("end", "hole"),), ("GUARDED",), _MATING, "presented",
+             "insert a peg into a hole under force control (§5.3.3)", _PLAN + "simp_peg_in_hole", inserts=True),
+    VerbSpec("PUSH_TWIST", ("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "TORQTHR", "DEPTH", "SPEED", "TIMEOUT", "ANGLE"),
+             "presented", "push a spigot into its socket and twist it to lock (bayonet)", _PLAN + "push_twist",
+             twists=True, checks=(_FASTENING + "grip_torque",)),
+    VerbSpec("MULT_PEG_IN_HOLE", ("FIT",), (("end", "hole"),), ("GUARDED",), _MATING, "presented",
+             "insert several pins of one part into a matching pattern of holes at once", _PLAN + "mult_peg_in_hole",
+             min_pins=2, inserts=True),
+    VerbSpec("PEG_RETAIN", ("FIT",), (("hole", "end"), ("end", "hole")), ("GUARDED",), ("FORCETHR", "DEPTH", "SPEED", "TIMEOUT"),
+             "presented", "push a retainer (clip, retaining pin) onto or into an assembled part", _PLAN + "peg_retain",
+             fit="retainer", checks=(_FASTENING + "snap_force",)),
+    VerbSpec("SCREW", ("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "TORQTHR", "DEPTH", "SPEED", "TIMEOUT"),
+             "presented", "drive a threaded part into a threaded hole to a tightening torque", _PLAN + "screw",
+             threaded=True, checks=(_FASTENING + "grip_torque",)),
+    VerbSpec("FORCE_FIT", ("FIT",), (("end", "hole"),), ("GUARDED",), ("FORCETHR", "DEPTH", "SPEED", "TIMEOUT"),
+             "presented", "press a part into an interference fit", _PLAN + "force_fit",
+             fit="interference", checks=(_FASTENING + "press_force",)),
+    VerbSpec("RMV_LOC_PIN", ("FIT",), (("end", "hole"),), ("GUARDED", "FREE_MOVE"), _REMOVING,
+             "assembled", "pull a locating pin out of its hole and take it away", _PLAN + "rmv_loc_pin", _GUARDED_ONLY),
+    VerbSpec("FLIP_OVER", ("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _PLACING,
+             "presented", "turn a part over and place it with its side on a face", _PLAN + "flip_over", _GUARDED_ONLY),
+    VerbSpec("PROV_TEMP_SUP", ("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _PLACING,
+             "presented", "place a temporary support", _PLAN + "prov_temp_sup", _GUARDED_ONLY),
+    VerbSpec("CRIP_SHT", ("AGAINST",), (("face", "face"),), ("GUARDED",), ("FORCETHR", "SPEED", "TIMEOUT", "DWELL"),
+             "presented", "lay a sheet on a face and crimp it down with a force", _PLAN + "crip_sht"),
+    VerbSpec("RMV_TEMP_SUP", ("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), _REMOVING,
+             "assembled", "take a temporary support away", _PLAN + "rmv_temp_sup", _GUARDED_ONLY,
+             placed_by="PROV_TEMP_SUP"),
+    VerbSpec("WELD_SOLD", ("AGAINST", "COPLANAR"), (("face", "face"),), ("GUARDED", "FREE_MOVE"), ("FORCETHR", "SPEED", "TIMEOUT", "DWELL"),
+             "presented", "hold a part in place on a face while it is welded or soldered", _PLAN + "weld_sold"),
+):
+    register(_spec)
 
 # Force-control strategies a mating may ask for (STRATEGY.EQ. NAME); AUTO lets
 # the command line or the executor choose. Kept equal to runtime.control's
-# registry by a test.
+# registry by tests/test_vocabulary_control.py.
 STRATEGIES = ("AUTO", "THESIS", "ADMITTANCE")
