@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -83,7 +83,7 @@ class CellBackend(Protocol):
     def time_s(self) -> float: ...
 
     def unsupported(self, prim) -> str | None:
-        """Why this primitive cannot be executed on this cell yet, or None."""
+        """Why this primitive cannot be executed on this cell yet, or None (Backend does it)."""
 
     def request(self, obj: str) -> np.ndarray:
         """REQ(OBJNAME) -> GNT(POSOBJ): the presented part's pose in {B}, as located. On a moving
@@ -124,3 +124,23 @@ class CellBackend(Protocol):
         """joints_deg, steps (the SIR-1's, else None), flange (x, y, z, roll, pitch, yaw) — for the trace."""
 
     def close(self) -> None: ...
+
+
+class Backend:
+    """What every CellBackend shares: it declares what it cannot execute in one place, and the
+    executor asks `unsupported()` of every primitive of a plan before anything moves.
+
+    * NOT_EXECUTABLE: primitive class -> why no primitive of that class runs here;
+    * refusal(prim): why this one primitive cannot run here (the simulator has no contact model
+      for its part), or None; a backend whose refusals depend on the primitive overrides it.
+    """
+    NOT_EXECUTABLE: ClassVar[dict[type, str]] = {}
+
+    def refusal(self, prim) -> str | None:
+        return None
+
+    def unsupported(self, prim) -> str | None:
+        why = self.NOT_EXECUTABLE.get(type(prim))
+        if why:
+            return f"{prim.KIND} is not executable on this backend yet: {why}"
+        return self.refusal(prim)

@@ -6,8 +6,11 @@ Poses go to the cell as the plan has them, the flange's full pose in {B}
 It owns ROBSTATE (§6: ASMFREE, ASMBUSY, OBJFAIL, MATFAIL), the TOUT timeout of
 every mating, the safety checks of every control cycle, and the trace.
 
-* Before anything moves, every primitive is asked of the cell (`preflight`): a
-  plan with a step this cell cannot execute does not start.
+* Before anything moves, every primitive is asked of the cell (`preflight`; each
+  backend declares what it cannot execute, runtime.cell.Backend): a plan with a step
+  this cell cannot execute does not start (PlanRefused), a step run alone fails
+  `unsupported` before it moves. Primitives go to their handler through a table
+  (_HANDLERS), by class.
 * A failed task stops the program: the steps after it depend on it.
 * Each control cycle of every motion reads the sensor once; |F| beyond the
   cell's force_limit, |M| beyond its torque_limit (each capped by the sensor's
@@ -91,6 +94,15 @@ def not_finite(prim) -> str | None:
     return None
 
 
+class PlanRefused(CellError):
+    """The plan has instructions this cell cannot execute: nothing was run. `blocked`: (line, why)."""
+
+    def __init__(self, backend: str, blocked: list[tuple[int, str]]):
+        self.backend, self.blocked = backend, list(blocked)
+        super().__init__(f"{len(self.blocked)} instruction(s) cannot be executed on the {backend} backend: "
+                         + "; ".join(f"line {line}: {why}" for line, why in self.blocked))
+
+
 class _TaskFailed(Exception):
     def __init__(self, robstate: str, failure: str, detail: str):
         super().__init__(detail)
@@ -137,8 +149,19 @@ class Executor:
                     break
         return out
 
+    def refuse_unexecutable(self, plan: P.Plan) -> None:
+        """PlanRefused, before anything moves, when the backend cannot execute a step of the plan.
+        (A number that is not finite fails its own task `invalid`: preflight() lists both.)"""
+        blocked = [(step.line, why) for step in plan.steps
+                   if (why := next((w for w in map(self.cell.unsupported, step.primitives) if w), None))]
+        if blocked:
+            raise PlanRefused(self.cell.name, blocked)
+
     # ------------------------------------------------------------ running
     def run(self, plan: P.Plan, on_result=None) -> RunResult:
+        """Every step in order, a failed one ending the run; PlanRefused before anything moves
+        when the cell cannot execute a step."""
+        self.refuse_unexecutable(plan)
         t0, w0 = self.cell.time_s(), time.perf_counter()
         results, not_run = [], []
         failed = False
@@ -166,10 +189,13 @@ class Executor:
             why = next((w for w in map(not_finite, step.primitives) if w), None)
             if why:                      # before anything of the task moves
                 raise _TaskFailed(MATFAIL, "invalid", why + ": refusing to run it")
+            why = next((w for w in map(self.cell.unsupported, step.primitives) if w), None)
+            if why:                      # a step run alone (the REPL, the scheduler) is refused too
+                raise _TaskFailed(MATFAIL, "unsupported", why + ": refusing to run it")
             for i, prim in enumerate(step.primitives):
                 self._prim = prim.KIND
                 nxt = step.primitives[i + 1] if i + 1 < len(step.primitives) else None
-                self._do(prim, r, nxt)
+                self.execute(prim, r, nxt)
             r.robstate = ASMFREE
         except _TaskFailed as f:
             r.robstate, r.failure, r.detail = f.robstate, f.failure, f.detail
@@ -351,7 +377,9 @@ class Executor:
             first = self._load_not_growing(w, first)
 
     # ------------------------------------------------------------ primitives
-    def _do(self, prim, r: StepResult, nxt):
+    def execute(self, prim, r: StepResult, nxt=None) -> None:
+        """Execute one primitive of the current task (`nxt`: the one after it, or None), through
+        the table of handlers by primitive class (_HANDLERS, below the class)."""
         kind = type(prim)
         if kind in _MOTIONS:
             self._route.append(Waypoint(self.cell.flange(), kind is not P.MoveFree,
@@ -359,65 +387,75 @@ class Executor:
         from runtime import verbs                     # the fastening verbs, each in its own module
         if verbs.run(self, prim, r, nxt):
             return
-        if kind is P.Request:
-            self.grants[prim.obj] = np.asarray(self.cell.request(prim.obj), dtype=float)
-            self._requested.add(prim.obj)
-            # a moving belt's GNT also carries the part's velocity and the timestamp (runtime/conveyor.py)
-            info = getattr(self.cell, "grant_info", None)
-            self._event("grant", obj=prim.obj, pose=P.pose_of(self.grants[prim.obj]), **(info(prim.obj) if info else {}))
-        elif kind is P.MoveFree:
-            target = self._granted(prim)
-            self._event("move", why=prim.why, target=P.pose_of(target))
-            # free motion expects no contact: anything above the contact force is a collision
-            self.cell.move_flange(target, prim.speed_mm_s, self._free_limit())
-        elif kind is P.Grasp:
-            if not self.cell.grasp(prim.obj):
-                self._closed_empty = True
-                raise _TaskFailed(OBJFAIL, "objfail", f"the gripper closed without {prim.obj} between its fingers")
-            self._held = (prim.obj, len(self._route), prim.obj in self._requested)
-            self._event("grasp", obj=prim.obj)
-            self.cell.reset_bias()     # §5.3.1: RB before the peg touches, so readings are contact forces
-        elif kind is P.Release:
-            if self._pressed is not None:
-                self._unload(*self._pressed)
-            self.cell.release()
-            self._held = None
-            self._event("release", obj=prim.obj)
-        elif kind is P.MoveGuarded:
-            touched = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.stop_force_n,
-                                    timeout=None, phase="contact")
-            if prim.contact and not touched and not isinstance(nxt, (P.Insert, P.Press)):
-                raise _TaskFailed(MATFAIL, "no_contact", f"no contact within {prim.distance_mm:g} mm: the part is not where it should be")
-        elif kind is P.Press:
-            reached = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_n,
-                                    timeout=prim.timeout_s, phase=prim.why or "press")
-            if prim.why in ("press_fit", "retain", "seat") and reached:
-                raise _TaskFailed(MATFAIL, "jam", f"{prim.force_n:g} N reached before {prim.distance_mm:g} mm")
-            if prim.why == "hold" and not reached:
-                raise _TaskFailed(MATFAIL, "no_force", f"{prim.force_n:g} N not reached within {prim.distance_mm:g} mm")
-            if prim.why == "hold":
-                self._pressed = (prim.direction, prim.distance_mm, prim.speed_mm_s)
-        elif kind is P.Pull:
-            if self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_limit_n,
-                             timeout=prim.timeout_s, phase="pull"):
-                raise _TaskFailed(MATFAIL, "stuck", f"{prim.obj} holds with more than {prim.force_limit_n:g} N")
-        elif kind is P.Dwell:
-            self._event("dwell", seconds=prim.seconds, action=prim.action)
-            self.cell.dwell(prim.seconds)
-        elif kind is P.Insert:
-            self._insert(prim, r)
-        elif kind is P.Flip:
-            from runtime.flip import flip_over          # the flip station's steps (runtime/flip.py)
-            failed = flip_over(self, prim)
-            if failed:
-                raise _TaskFailed(MATFAIL, *failed)
-        elif kind is P.Mated:
-            self._event("mated", obj=prim.obj, side=prim.side, relation=prim.relation, asm_side=prim.asm_side,
-                        removed=prim.removed)
-            if prim.removed:
-                self.cell.carry_away(prim.obj)
-        else:
+        handler = _HANDLERS.get(kind)
+        if handler is None:
             raise _TaskFailed(MATFAIL, "unsupported", f"{prim.KIND} is not executable on the {self.cell.name} backend yet")
+        handler(self, prim, r, nxt)
+
+    def _request(self, prim: P.Request, r: StepResult, nxt) -> None:
+        self.grants[prim.obj] = np.asarray(self.cell.request(prim.obj), dtype=float)
+        self._requested.add(prim.obj)
+        # a moving belt's GNT also carries the part's velocity and the timestamp (runtime/conveyor.py)
+        info = getattr(self.cell, "grant_info", None)
+        self._event("grant", obj=prim.obj, pose=P.pose_of(self.grants[prim.obj]), **(info(prim.obj) if info else {}))
+
+    def _move_free(self, prim: P.MoveFree, r: StepResult, nxt) -> None:
+        target = self._granted(prim)
+        self._event("move", why=prim.why, target=P.pose_of(target))
+        # free motion expects no contact: anything above the contact force is a collision
+        self.cell.move_flange(target, prim.speed_mm_s, self._free_limit())
+
+    def _grasp(self, prim: P.Grasp, r: StepResult, nxt) -> None:
+        if not self.cell.grasp(prim.obj):
+            self._closed_empty = True
+            raise _TaskFailed(OBJFAIL, "objfail", f"the gripper closed without {prim.obj} between its fingers")
+        self._held = (prim.obj, len(self._route), prim.obj in self._requested)
+        self._event("grasp", obj=prim.obj)
+        self.cell.reset_bias()     # §5.3.1: RB before the peg touches, so readings are contact forces
+
+    def _release(self, prim: P.Release, r: StepResult, nxt) -> None:
+        if self._pressed is not None:
+            self._unload(*self._pressed)
+        self.cell.release()
+        self._held = None
+        self._event("release", obj=prim.obj)
+
+    def _move_guarded(self, prim: P.MoveGuarded, r: StepResult, nxt) -> None:
+        touched = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.stop_force_n,
+                                timeout=None, phase="contact")
+        if prim.contact and not touched and not isinstance(nxt, (P.Insert, P.Press)):
+            raise _TaskFailed(MATFAIL, "no_contact", f"no contact within {prim.distance_mm:g} mm: the part is not where it should be")
+
+    def _press(self, prim: P.Press, r: StepResult, nxt) -> None:
+        reached = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_n,
+                                timeout=prim.timeout_s, phase=prim.why or "press")
+        if prim.why in ("press_fit", "retain", "seat") and reached:
+            raise _TaskFailed(MATFAIL, "jam", f"{prim.force_n:g} N reached before {prim.distance_mm:g} mm")
+        if prim.why == "hold" and not reached:
+            raise _TaskFailed(MATFAIL, "no_force", f"{prim.force_n:g} N not reached within {prim.distance_mm:g} mm")
+        if prim.why == "hold":
+            self._pressed = (prim.direction, prim.distance_mm, prim.speed_mm_s)
+
+    def _pull(self, prim: P.Pull, r: StepResult, nxt) -> None:
+        if self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_limit_n,
+                         timeout=prim.timeout_s, phase="pull"):
+            raise _TaskFailed(MATFAIL, "stuck", f"{prim.obj} holds with more than {prim.force_limit_n:g} N")
+
+    def _dwell(self, prim: P.Dwell, r: StepResult, nxt) -> None:
+        self._event("dwell", seconds=prim.seconds, action=prim.action)
+        self.cell.dwell(prim.seconds)
+
+    def _flip(self, prim: P.Flip, r: StepResult, nxt) -> None:
+        from runtime.flip import flip_over          # the flip station's steps (runtime/flip.py)
+        failed = flip_over(self, prim)
+        if failed:
+            raise _TaskFailed(MATFAIL, *failed)
+
+    def _mated(self, prim: P.Mated, r: StepResult, nxt) -> None:
+        self._event("mated", obj=prim.obj, side=prim.side, relation=prim.relation, asm_side=prim.asm_side,
+                    removed=prim.removed)
+        if prim.removed:
+            self.cell.carry_away(prim.obj)
 
     def _unload(self, direction, distance_mm: float, speed_mm_s: float) -> None:
         """Back a hold press off before the jaws open: the arm is bent by the press, and a hand let
@@ -480,7 +518,7 @@ class Executor:
                 raise _TaskFailed(MATFAIL, "timeout", f"TOUT: {phase} did not finish in {timeout or 0:g} s")
         return False
 
-    def _insert(self, prim: P.Insert, r: StepResult):
+    def _insert(self, prim: P.Insert, r: StepResult, nxt=None):
         from runtime.control import DEFAULT_STRATEGY, get_strategy   # not needed to compile or check a program
         from runtime.control.strategy_params import THRESHOLDS, configured
         name = prim.strategy if prim.strategy not in ("", "auto") else self.default_strategy
@@ -537,3 +575,21 @@ class Executor:
 
     def _event(self, event: str, **kw):
         self.trace.write(t=self.cell.time_s(), line=self._line, prim=self._prim, event=event, **kw)
+
+
+# What the executor does with each primitive class. A primitive with none (Twist, Screw: only the
+# fastening verbs' modules, runtime/verbs, execute them) fails its task "unsupported"; a backend
+# that cannot execute a class says so in its own refusals (runtime.cell.Backend), before anything moves.
+_HANDLERS = {
+    P.Request: Executor._request,
+    P.MoveFree: Executor._move_free,
+    P.Grasp: Executor._grasp,
+    P.Release: Executor._release,
+    P.MoveGuarded: Executor._move_guarded,
+    P.Press: Executor._press,
+    P.Pull: Executor._pull,
+    P.Dwell: Executor._dwell,
+    P.Insert: Executor._insert,
+    P.Flip: Executor._flip,
+    P.Mated: Executor._mated,
+}

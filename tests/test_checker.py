@@ -228,7 +228,7 @@ def test_the_sim_names_the_real_reason_for_push_twist():
     from types import SimpleNamespace
     from runtime.sim.backend import SimBackend
     seat = P.Press(line=1, direction=(0, 0, -1), distance_mm=1, force_n=1, speed_mm_s=1, timeout_s=1, why="seat")
-    why = SimBackend.unsupported(SimpleNamespace(sim=SimpleNamespace(mounts=SimpleNamespace(all=[]))), seat)
+    why = SimBackend.refusal(SimpleNamespace(sim=SimpleNamespace(mounts=SimpleNamespace(all=[]))), seat)
     assert "interference" not in why and "no push_twist contact model" in why
 
 

@@ -57,7 +57,7 @@ def test_grant_corrects_the_moves_to_the_part():
     ex = Executor(comp.cell, shifted)
     step = comp.plan.steps[0]
     for prim in step.primitives[:4]:          # request, approach, grasp pose, grasp
-        ex._do(prim, type("R", (), {})(), None)
+        ex.execute(prim, type("R", (), {})(), None)
     planned = [p.pose for p in step.primitives if isinstance(p, P.MoveFree)][:2]
     for want, got in zip(planned, shifted.moves):
         assert got[0] == pytest.approx(want[0] + 1.5) and got[1] == pytest.approx(want[1] - 2.0)
@@ -126,6 +126,25 @@ def test_preflight_lists_what_the_backend_cannot_do():
     cell = FakeCell(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
     assert Executor(comp.cell, cell).preflight(comp.plan) == [(3, "SCREW is not executable on this backend yet: threads")]
     assert cell.moves == [] and cell.requests == []
+
+
+def test_a_plan_the_backend_cannot_execute_is_refused_before_anything_moves():
+    from runtime.executor import PlanRefused
+    from runtime.scheduler.core import Scheduler
+    from runtime.scheduler.inject import FaultyCell
+    comp = compile_file(str(ROOT / "programs" / "examples" / "screw.tal"))
+    cell = FakeCell(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
+    with pytest.raises(PlanRefused) as exc:
+        Executor(comp.cell, cell).run(comp.plan)
+    assert exc.value.blocked == [(3, "SCREW is not executable on this backend yet: threads")]
+    assert "line 3: SCREW is not executable" in str(exc.value)
+    wrapped = FaultyCell(cell, [])                       # a wrapper refuses what its inner cell refuses
+    with pytest.raises(PlanRefused):
+        Scheduler(Executor(comp.cell, wrapped)).run(comp.plan)
+    step = next(s for s in comp.plan.steps if s.line == 3)
+    r = Executor(comp.cell, cell).run_step(step)        # a step run alone fails before it moves
+    assert (r.robstate, r.failure) == (MATFAIL, "unsupported") and "refusing to run it" in r.detail
+    assert cell.moves == [] and cell.servos == [] and cell.requests == []
 
 
 def test_sim_backend_refuses_what_it_cannot_simulate(tmp_path):

@@ -134,9 +134,15 @@ def test_refuses_what_the_simulator_refuses_and_the_fastening_verbs():
     # the simulator runs SCREW, PUSH_TWIST, FORCE_FIT and PEG_RETAIN on its contact models; the
     # serial cell has no way to turn the wrist under torque control or read a snap yet
     from runtime.verbs import fastening_kind
-    assert {P.Twist, P.Screw} <= set(backend_mod._NOT_YET)
-    assert all(fastening_kind(P.Press(line=1, direction=(0.0, 0.0, -1.0), distance_mm=1.0, force_n=1.0,
-                                      speed_mm_s=1.0, timeout_s=1.0, why=why)) for why in backend_mod._INTERFERENCE)
+    assert {P.Twist, P.Screw, P.Flip} <= set(SerialBackend.NOT_EXECUTABLE)
+    be = SerialBackend.__new__(SerialBackend)          # its refusals need no open line
+    for why in ("press_fit", "retain", "seat", "hold", "press"):
+        press = P.Press(line=1, direction=(0.0, 0.0, -1.0), distance_mm=1.0, force_n=1.0, speed_mm_s=1.0,
+                        timeout_s=1.0, why=why)
+        assert (be.unsupported(press) is not None) == bool(fastening_kind(press)), why
+    assert "not executable on this backend yet" in be.unsupported(P.Screw(line=1, obj="BOLT", hole_side="H", turns=1.0,
+                                                                          pitch_mm=1.0, torque_nm=1.0, push_force_n=1.0,
+                                                                          timeout_s=1.0, depth_mm=1.0))
 
 
 # ------------------------------------------------------------------ motion

@@ -68,7 +68,7 @@ import numpy as np
 
 from runtime import geometry as G
 from runtime import plan as P
-from runtime.cell import CellError, Limits, SafetyStop
+from runtime.cell import Backend, CellError, Limits, SafetyStop
 from runtime.interrupts import uninterrupted
 from runtime.conveyor import CANNOT_TRACK_SERIAL, presentation_bound_s
 from runtime.mating_frames import MatingFrames
@@ -83,13 +83,6 @@ from .presenter_protocol import Refusal
 from .sir1 import Sir1Driver
 from .sir1_model import worst_duration_s
 
-# What this backend does not do (yet): the simulator's refusals, and the fastening verbs (SCREW, PUSH_TWIST,
-# FORCE_FIT, PEG_RETAIN), which the simulator runs on its contact models (runtime/sim/contacts/mount.py).
-_NOT_YET = {
-    P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
-    P.Screw: "screwing is not implemented on the serial cell yet",
-    P.Flip: "the cell has no flip station yet",
-}
 _INTERFERENCE = ("press_fit", "retain", "seat")
 
 SERVO_LEVEL = 7              # fine moves of a few steps: as fast as the motors go
@@ -140,8 +133,16 @@ def _serial_robot(model):
     return sir1
 
 
-class SerialBackend:
+class SerialBackend(Backend):
     name = "serial"
+    # What this backend does not do (yet): the simulator's refusals, and the fastening verbs (SCREW, PUSH_TWIST,
+    # FORCE_FIT, PEG_RETAIN, the press fits in refusal()), which the simulator runs on its contact models
+    # (runtime/sim/contacts/mount.py).
+    NOT_EXECUTABLE = {
+        P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
+        P.Screw: "screwing is not implemented on the serial cell yet",
+        P.Flip: "the cell has no flip station yet",
+    }
 
     def __init__(self, model, arm_url: str, sensor_url: str, presenter_url: str | None = None, *,
                  arm_baud: int = 9600, sensor_baud: int = 9600, sensor_rate: int | None = 38400,
@@ -216,10 +217,7 @@ class SerialBackend:
     def time_s(self) -> float:
         return time.monotonic() - self._t0
 
-    def unsupported(self, prim) -> str | None:
-        why = _NOT_YET.get(type(prim))
-        if why:
-            return f"{prim.KIND} is not executable on this backend yet: {why}"
+    def refusal(self, prim) -> str | None:
         if type(prim) is P.Press and prim.why in _INTERFERENCE:
             return (f"PRESS ({prim.why}) is not executable on this backend yet: interference fits "
                     f"are not implemented on the serial cell")

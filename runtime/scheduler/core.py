@@ -166,6 +166,7 @@ class Scheduler:
         changeover.py). Policy stop ends the whole run at the first task that fails for good."""
         if products > 1 and changeover is None:
             raise ValueError("more than one product needs a changeover between them")
+        self.ex.refuse_unexecutable(plan)         # PlanRefused: nothing moves
         cell = self.ex.cell
         t0, w0 = cell.time_s(), time.perf_counter()
         done, changes = [], []

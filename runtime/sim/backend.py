@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from runtime import plan as P
-from runtime.cell import CellError, Limits, SafetyStop
+from runtime.cell import Backend, CellError, Limits, SafetyStop
 from runtime.robots.base import Unreachable
 from runtime.sim.cell import SimCell, SimError
 from runtime.sim.conveyor import SimBelt
@@ -24,7 +24,7 @@ SETTLE_DEG = 0.02       # a move has arrived when every joint is this close to i
 SETTLE_MAX_S = 1.0
 
 
-class SimBackend:
+class SimBackend(Backend):
     name = "sim"
 
     def __init__(self, model, seed: int = 0, sim: SimCell | None = None):
@@ -45,7 +45,9 @@ class SimBackend:
     def time_s(self) -> float:
         return self.sim.time
 
-    def unsupported(self, prim) -> str | None:
+    def refusal(self, prim) -> str | None:
+        """What the simulator cannot execute: a flip its station cannot take, a fastening primitive
+        with no contact model for its part in the scene."""
         if type(prim) is P.Flip:
             from runtime.flip import station_refuses
             why = station_refuses(self.model, prim.obj)
