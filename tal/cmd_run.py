@@ -63,7 +63,9 @@ def _products(text: str) -> int:
 
 
 def add_backend_arguments(parser):
-    parser.add_argument("--backend", choices=("sim", "serial"), default="sim")
+    parser.add_argument("--backend", choices=("sim", "serial", "fake"), default="sim",
+                        help="sim: the MuJoCo cell; serial: the SIR-1 and FS6-120A (or their emulators); fake: "
+                             "runtime/fake_backend.py, no dynamics, no contact (a fast dry run of the executor)")
     parser.add_argument("--arm", metavar="URL", help="serial backend: the SIR-1 (a tty, socket://host:port, loop://)")
     parser.add_argument("--sensor", metavar="URL", help="serial backend: the FS6-120A")
     parser.add_argument("--presenter", metavar="URL",
@@ -80,11 +82,14 @@ def make_backend(args, model):
         from runtime.control import STRATEGIES
         if args.strategy.lower() not in STRATEGIES:
             raise UsageError(f"unknown strategy {args.strategy!r}; known: {', '.join(sorted(STRATEGIES))}")
+    if args.backend != "serial" and (args.arm or args.sensor or args.presenter):
+        raise UsageError("--arm, --sensor and --presenter are for --backend serial")
     if args.backend == "sim":
-        if args.arm or args.sensor or args.presenter:
-            raise UsageError("--arm, --sensor and --presenter are for --backend serial")
         from runtime.sim.backend import SimBackend
         return SimBackend(model, seed=args.seed)
+    if args.backend == "fake":
+        from runtime.fake_backend import FakeBackend
+        return FakeBackend(model)
     if not (args.arm and args.sensor):
         raise UsageError("--backend serial needs --arm URL and --sensor URL")
     from runtime.devices.backend import SerialBackend

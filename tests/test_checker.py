@@ -249,9 +249,9 @@ def test_numeric_options_must_be_finite(argv, capsys, monkeypatch):
 
 
 def test_the_repl_refuses_a_press_beyond_the_torque_limit_and_judges_the_next_line_on_the_real_state(thesis_cell):
-    from fake_cell import FakeCell
+    from runtime.fake_backend import FakeBackend
     from tal.session import Session
-    s = Session(thesis_cell, lambda model: FakeCell(model))
+    s = Session(thesis_cell, lambda model: FakeBackend(model))
     bad = s.submit("SIMP_PEG_IN_HOLE PEG1 PEG1_SIDE1 AGAINST BLOCKS_SIDE5 GUARDED")
     assert not bad.ok and "does not take the relation AGAINST" in bad.diagnostics[0].message
     # the refused line placed nothing: PEG1_SIDE2 is not there, and that is said (not swallowed)

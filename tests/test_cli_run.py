@@ -98,3 +98,14 @@ def test_trace_of_an_insertion_carries_its_thresholds(tmp_path, capsys):
     assert ins["thresholds"]["fz_th1_n"] == 8.0 and ins["thresholds"]["fx_th_n"] == pytest.approx(2.071)
     assert [r["prim"] for r in recs if r["event"] in ("task", "result")] == ["", ""]
     assert any(r["event"] == "cycle" and r["depth_mm"] is not None for r in recs)
+
+
+def test_the_fake_backend_runs_from_the_command_line_and_refuses_what_it_has_no_model_for(capsys):
+    code, out, err = run(["run", str(EX / "rmv_loc_pin.tal"), "--backend", "fake", "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["ok"] and d["backend"] == "fake"
+    code, out, err = run(["run", str(EX / "screw.tal"), "--backend", "fake"], capsys)
+    assert code == 1 and "SCREW is not executable on the fake backend" in err and "nothing was run" in err
+    code, out, err = run(["run", str(EX / "rmv_loc_pin.tal"), "--backend", "fake", "--arm", "loop://"], capsys)
+    assert code == 2 and "--arm, --sensor and --presenter are for --backend serial" in err

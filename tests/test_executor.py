@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime import plan as P
 from runtime.executor import ASMFREE, MATFAIL, OBJFAIL, Executor
 from runtime.trace import Trace, read_trace
@@ -22,7 +22,7 @@ def compiled(name):
 
 def test_removal_runs_and_is_carried_away(tmp_path):
     comp = compiled("rmv_loc_pin.tal")
-    cell = FakeCell(comp.cell)
+    cell = FakeBackend(comp.cell)
     trace = tmp_path / "t.jsonl"
     with Trace(trace) as tr:
         res = Executor(comp.cell, cell, tr).run(comp.plan)
@@ -44,7 +44,7 @@ def test_trace_is_flushed_as_written(tmp_path):
 
 def test_grasp_miss_is_objfail_and_stops_the_program():
     comp = compile_file(str(ROOT / "programs" / "demo.tal"))
-    cell = FakeCell(comp.cell, grasp_ok=False)
+    cell = FakeBackend(comp.cell, grasp_ok=False)
     res = Executor(comp.cell, cell).run(comp.plan)
     assert res.steps[0].robstate == OBJFAIL and res.steps[0].failure == "objfail"
     assert len(res.steps) == 1 and len(res.not_run) == len(comp.plan.steps) - 1
@@ -53,7 +53,7 @@ def test_grasp_miss_is_objfail_and_stops_the_program():
 
 def test_grant_corrects_the_moves_to_the_part():
     comp = compiled("flip_over.tal")
-    shifted = FakeCell(comp.cell, grant_offset=(1.5, -2.0, 0.0), unsupported={})
+    shifted = FakeBackend(comp.cell, grant_offset=(1.5, -2.0, 0.0), unsupported={})
     ex = Executor(comp.cell, shifted)
     step = comp.plan.steps[0]
     for prim in step.primitives[:4]:          # request, approach, grasp pose, grasp
@@ -66,7 +66,7 @@ def test_grant_corrects_the_moves_to_the_part():
 
 def test_collision_during_free_motion_is_a_safety_stop():
     comp = compiled("rmv_loc_pin.tal")
-    cell = FakeCell(comp.cell, floor_z=0.0, k_n_mm=1000.0)     # everything below z = 0 is solid
+    cell = FakeBackend(comp.cell, floor_z=0.0, k_n_mm=1000.0)     # everything below z = 0 is solid
     r = Executor(comp.cell, cell).run(comp.plan).steps[0]
     assert r.robstate == MATFAIL and r.failure == "collision"
     assert cell.servos[-1] == cell.moves[-1]                    # held where it stopped
@@ -78,7 +78,7 @@ def test_guarded_contact_stops_at_its_force_and_never_beyond_the_sensor():
     contact = [p for p in comp.plan.steps[0].primitives if isinstance(p, P.MoveGuarded)][0]
     start = [p for p in comp.plan.steps[0].primitives if isinstance(p, P.MoveFree) and p.why == "position"][0]
     # the block's top, under the sheet's spot only (the conveyor is elsewhere)
-    cell = FakeCell(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=400.0,
+    cell = FakeBackend(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=400.0,
                     floor_where=lambda w: abs(w[0] - start.pose[0]) < 5 and abs(w[1] - start.pose[1]) < 5)
     r = Executor(comp.cell, cell).run_step(comp.plan.steps[0])
     assert r.robstate == ASMFREE
@@ -91,7 +91,7 @@ def test_guarded_contact_stops_at_its_force_and_never_beyond_the_sensor():
 def test_a_hold_that_never_reaches_its_force_fails():
     comp = compiled("weld_sold.tal")
     start = [p for p in comp.plan.steps[0].primitives if isinstance(p, P.MoveFree) and p.why == "position"][0]
-    soft = FakeCell(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=10.0,
+    soft = FakeBackend(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=10.0,
                     floor_where=lambda w: abs(w[0] - start.pose[0]) < 5 and abs(w[1] - start.pose[1]) < 5)
     r = Executor(comp.cell, soft).run_step(comp.plan.steps[0])
     assert r.robstate == MATFAIL and r.failure == "no_force"
@@ -99,7 +99,7 @@ def test_a_hold_that_never_reaches_its_force_fails():
 
 def test_stale_sensor_stops_motion():
     comp = compiled("weld_sold.tal")
-    cell = FakeCell(comp.cell, stale_after=3)
+    cell = FakeBackend(comp.cell, stale_after=3)
     r = Executor(comp.cell, cell).run(comp.plan).steps[0]
     assert r.robstate == MATFAIL and r.failure == "stale_sensor"
 
@@ -107,7 +107,7 @@ def test_stale_sensor_stops_motion():
 def test_guarded_press_times_out_as_matfail():
     comp = compiled("weld_sold.tal")
     # a soft floor: the 40 N press never gets there before TOUT
-    cell = FakeCell(comp.cell, floor_z=1e9, k_n_mm=0.0)
+    cell = FakeBackend(comp.cell, floor_z=1e9, k_n_mm=0.0)
     plan = comp.plan
     prims = list(plan.steps[0].primitives)
     i = next(k for k, p in enumerate(prims) if isinstance(p, P.Press))
@@ -123,7 +123,7 @@ def test_guarded_press_times_out_as_matfail():
 
 def test_preflight_lists_what_the_backend_cannot_do():
     comp = compile_file(str(ROOT / "programs" / "examples" / "screw.tal"))
-    cell = FakeCell(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
+    cell = FakeBackend(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
     assert Executor(comp.cell, cell).preflight(comp.plan) == [(3, "SCREW is not executable on this backend yet: threads")]
     assert cell.moves == [] and cell.requests == []
 
@@ -133,7 +133,7 @@ def test_a_plan_the_backend_cannot_execute_is_refused_before_anything_moves():
     from runtime.scheduler.core import Scheduler
     from runtime.scheduler.inject import FaultyCell
     comp = compile_file(str(ROOT / "programs" / "examples" / "screw.tal"))
-    cell = FakeCell(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
+    cell = FakeBackend(comp.cell, unsupported={"SCREW": "SCREW is not executable on this backend yet: threads"})
     with pytest.raises(PlanRefused) as exc:
         Executor(comp.cell, cell).run(comp.plan)
     assert exc.value.blocked == [(3, "SCREW is not executable on this backend yet: threads")]

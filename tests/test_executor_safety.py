@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime import plan as P
 from runtime.cell import CellError, Limits, SafetyStop
 from runtime.executor import ASMFREE, MATFAIL, Executor
@@ -32,13 +32,13 @@ def compiled(name):
 def test_executor_refuses_a_limit_that_is_not_a_finite_positive_number(thesis_cell, key, bad):
     model = with_defaults(thesis_cell, **{key: bad})
     with pytest.raises(CellError, match="refusing to run"):
-        Executor(model, FakeCell(thesis_cell))
+        Executor(model, FakeBackend(thesis_cell))
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 @pytest.mark.parametrize("attr", ["force_range_n", "torque_range_nm"])
 def test_executor_refuses_a_sensor_range_that_is_not_finite(thesis_cell, attr, bad):
-    cell = FakeCell(thesis_cell)
+    cell = FakeBackend(thesis_cell)
     setattr(cell, attr, bad)
     with pytest.raises(CellError, match="refusing to run"):
         Executor(thesis_cell, cell)
@@ -72,7 +72,7 @@ def test_a_primitive_with_a_non_finite_number_is_refused_before_anything_moves(t
     i = next(k for k, p in enumerate(prims) if isinstance(p, P.Press))
     prims[i] = dataclasses.replace(prims[i], force_n=math.nan)
     bad = P.Step(step.line, step.source, tuple(prims))
-    cell = FakeCell(comp.cell)
+    cell = FakeBackend(comp.cell)
     ex = Executor(comp.cell, cell)
     (why,) = ex.preflight(P.Plan("thesis", "", (bad,)))
     assert "force_n" in why[1] and "not a finite number" in why[1]
@@ -83,7 +83,7 @@ def test_a_primitive_with_a_non_finite_number_is_refused_before_anything_moves(t
 
 def _weld_on_floor(comp, lever_mm):
     start = next(p for p in comp.plan.steps[0].primitives if isinstance(p, P.MoveFree) and p.why == "position")
-    return FakeCell(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=400.0, lever_mm=lever_mm,
+    return FakeBackend(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=400.0, lever_mm=lever_mm,
                     floor_where=lambda w: abs(w[0] - start.pose[0]) < 5 and abs(w[1] - start.pose[1]) < 5)
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime.executor import Executor
 from runtime.gspn.calibrate import CalibrationError, from_bench, from_traces, task_tries
 from runtime.gspn.net import Deterministic, Exponential, Fitted
@@ -85,7 +85,7 @@ def test_bench_of_another_insertion_or_no_bench_is_an_error():
 
 def run_traced(comp, path, **cell):
     with Trace(path) as tr:
-        Executor(comp.cell, FakeCell(comp.cell, **cell), tr).run(comp.plan)
+        Executor(comp.cell, FakeBackend(comp.cell, **cell), tr).run(comp.plan)
     return read_trace(path)
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime import plan as P
 from runtime.executor import ASMFREE, MATFAIL, OBJFAIL, Executor
 from runtime.trace import Trace, read_trace
@@ -32,7 +32,7 @@ def crimp():
 def soft_floor(comp, step, **kw):
     """A block top that gives way: the crimp's force is never reached (no_force), mid-press."""
     start = next(p for p in step.primitives if isinstance(p, P.MoveFree) and p.why == "position")
-    return FakeCell(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=10.0,
+    return FakeBackend(comp.cell, floor_z=start.pose[2] - 1.0, k_n_mm=10.0,
                     floor_where=lambda w: abs(w[0] - start.pose[0]) < 5 and abs(w[1] - start.pose[1]) < 5, **kw)
 
 
@@ -60,7 +60,7 @@ def test_a_failed_press_is_relieved_and_its_part_put_back_where_it_was_grasped(t
 
 def test_after_objfail_the_gripper_opens_and_the_arm_backs_off():
     comp, step = crimp()
-    cell = FakeCell(comp.cell, grasp_ok=False)
+    cell = FakeBackend(comp.cell, grasp_ok=False)
     ex = Executor(comp.cell, cell)
     r = ex.run_step(step)
     assert r.robstate == OBJFAIL

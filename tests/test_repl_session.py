@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime.executor import ASMFREE, MATFAIL, OBJFAIL
 from tal.repl import Repl, complete
 from tal.session import Session, SessionError
@@ -19,7 +19,7 @@ def session(thesis_cell, **fake):
     cells = []
 
     def make(model):
-        cells.append(FakeCell(model, **fake))
+        cells.append(FakeBackend(model, **fake))
         return cells[-1]
 
     s = Session(thesis_cell, make)
@@ -58,7 +58,7 @@ def test_a_failed_task_restores_the_state_and_says_so(thesis_cell):
     assert states(s)["LOCPIN1"] == "removed at line 2"
 
 
-class _Interrupting(FakeCell):
+class _Interrupting(FakeBackend):
     """Ctrl-C arrives during the second free motion."""
     def move_flange(self, pose, speed, force_limit_n):
         if len(self.moves) == 1:
@@ -219,7 +219,7 @@ def test_ctrl_c_ends_a_script_read_from_stdin(thesis_cell):
     assert "interrupted: stopped by the operator" in out.getvalue() and "FIXTURE" not in out.getvalue()
 
 
-class _Broken(FakeCell):
+class _Broken(FakeBackend):
     def request(self, obj):
         raise ValueError("no such thing")
 
@@ -255,8 +255,8 @@ def test_save_and_trace_never_write_over_what_the_session_reads(thesis_cell, tmp
     prog.write_text(f'CELL "cell.toml"\n{PIN}\n', encoding="utf-8")
     before = {p: p.read_bytes() for p in (cell, prog)}
     with pytest.raises(SessionError, match="is the cell model"):
-        Session(model, lambda m: FakeCell(m), trace_path=str(cell))
-    s = Session(model, lambda m: FakeCell(m))
+        Session(model, lambda m: FakeBackend(m), trace_path=str(cell))
+    s = Session(model, lambda m: FakeBackend(m))
     assert s.load(str(prog)).ok
     link = tmp_path / "again.tal"
     link.symlink_to(prog)                                   # another name of the same file

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from fake_cell import FakeCell
+from runtime.fake_backend import FakeBackend
 from runtime import plan as P
 from runtime.cell import CellError
 from runtime.executor import Executor
@@ -29,7 +29,7 @@ def compiled(*lines):
 
 
 def schedule(comp, faults=(), policy=None, trace=None, cell=None):
-    cell = FaultyCell(cell or FakeCell(comp.cell), [parse_fault(f) for f in faults], trace)
+    cell = FaultyCell(cell or FakeBackend(comp.cell), [parse_fault(f) for f in faults], trace)
     ex = Executor(comp.cell, cell, trace)
     return Scheduler(ex, policy=policy, before_try=cell.arm).run(comp.plan), cell
 
@@ -80,17 +80,17 @@ def test_skip_follows_dependencies_through_skipped_tasks(thesis_cell):
         return P.Step(line, f"task {line}", (P.Grasp(line=line, obj="PEG1", width_mm=12.0),
                                              P.Release(line=line, obj="PEG1", width_mm=12.0)), 0, deps)
     plan = P.Plan("thesis", "", (step(1), step(2, (1,)), step(3, (2,)), step(4), step(5, (4,))))
-    cell = FaultyCell(FakeCell(thesis_cell), [parse_fault("1:objfail:1,2")])
+    cell = FaultyCell(FakeBackend(thesis_cell), [parse_fault("1:objfail:1,2")])
     res = Scheduler(Executor(thesis_cell, cell), policy="skip", before_try=cell.arm).run(plan)
     assert [o.status for o in res.outcomes] == [Status.FAILED, Status.SKIPPED, Status.SKIPPED, Status.DONE, Status.DONE]
 
 
-class ReleaseFails(FakeCell):
+class ReleaseFails(FakeBackend):
     def release(self):
         raise CellError("the gripper does not open")
 
 
-class DwellFails(FakeCell):
+class DwellFails(FakeBackend):
     def dwell(self, s):
         raise CellError("the arm's controller does not answer")
 
@@ -109,7 +109,7 @@ def test_a_cell_left_unsafe_or_faulty_stops_the_run_even_under_skip(thesis_cell,
 
 def test_a_failure_another_try_cannot_change_is_not_rescheduled(thesis_cell):
     step = P.Step(1, "t", (P.Dwell(line=1, seconds=float("nan")),))
-    res = Scheduler(Executor(thesis_cell, FakeCell(thesis_cell))).run(P.Plan("thesis", "", (step,)))
+    res = Scheduler(Executor(thesis_cell, FakeBackend(thesis_cell))).run(P.Plan("thesis", "", (step,)))
     (o,) = res.outcomes
     assert o.status is Status.FAILED and len(o.tries) == 1 and o.result.failure == "invalid"
 
@@ -179,7 +179,7 @@ def test_a_task_onto_a_side_a_removal_freed_depends_on_the_removal():
 
 # ------------------------------------------------------------------ --repeat
 
-class ResettableCell(FakeCell):
+class ResettableCell(FakeBackend):
     def __init__(self, model):
         super().__init__(model)
         self.resets = 0
@@ -210,7 +210,7 @@ def test_repeat_assembles_each_product_with_a_timed_changeover_between(tmp_path)
 
 def test_a_cell_that_cannot_unload_cannot_repeat(thesis_cell):
     with pytest.raises(CellError, match="cannot assemble a product after another"):
-        ChangeoverCell(FakeCell(thesis_cell), 1.0, 1.0)
+        ChangeoverCell(FakeBackend(thesis_cell), 1.0, 1.0)
 
 
 def test_a_fault_that_never_fires_is_reported_not_dropped():
@@ -228,7 +228,7 @@ def test_a_bad_fault_spec_is_refused(spec):
 
 def test_the_repl_refuses_maxtry_instead_of_ignoring_it(thesis_cell):
     from tal.session import Session
-    s = Session(thesis_cell, lambda model: FakeCell(model))
+    s = Session(thesis_cell, lambda model: FakeBackend(model))
     out = s.submit(SUPPORT + " MAXTRY.EQ. 3")
     assert out.result is None and out.restored
     (d,) = out.diagnostics

@@ -40,9 +40,9 @@ def test_the_ur5e_sensor_reads_floats_with_its_precision_as_noise():
 
 def test_the_executor_hands_the_backend_the_plans_full_pose():
     """A yawed pose reaches the cell as it is planned (no 5-value SIR-1 hand pose on the way)."""
-    from tests.fake_cell import FakeCell
+    from runtime.fake_backend import FakeBackend
     cell = load_cell(SIR1_CELL)
-    fake = FakeCell(cell)
+    fake = FakeBackend(cell)
     ex = Executor(cell, fake)
     pose = (100.0, 50.0, 200.0, 10.0, 20.0, 30.0)
     ex.run_step(P.Step(1, "move", (P.MoveFree(line=1, pose=pose, speed_mm_s=50.0),)))

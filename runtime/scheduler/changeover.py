@@ -15,8 +15,8 @@ from runtime.scheduler.wrap import CellWrapper
 
 
 def scene_reset(cell):
-    """The backend's way back to its initial scene, or None. The fake cell of the tests has
-    reset_scene(); the simulator's SimCell has reset()."""
+    """The backend's way back to its initial scene, or None: a backend's own reset_scene() (a test's
+    fake backend may have one), else the simulator's SimCell.reset()."""
     fn = getattr(cell, "reset_scene", None)
     if fn is not None:
         return fn

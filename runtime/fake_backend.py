@@ -1,20 +1,26 @@
-"""A fast, deterministic CellBackend for executor tests: a rigid floor under the flange, a scripted presenter.
+"""A fast, deterministic CellBackend (`tal run --backend fake`, and the executor's tests): a rigid
+floor under the flange, a scripted presenter; no dynamics, no contact models.
 
 Poses come and go as 4×4 flange poses (the CellBackend interface); `moves`, `servos`, `released_at`
 and `pose()` give them as plan poses (x, y, z, roll, pitch, yaw), easy to compare.
 The force is a spring against a floor at `floor_z` (flange z, mm): F = k · penetration,
 straight up, pushing `lever_mm` off the sensor's axis (a moment |F| · lever); the presenter
 grants each part at its nominal pose plus `grant_offset`.
-Insertions run on the control engineer's quasi-static peg-in-hole model.
+Insertions run on the control engineer's quasi-static peg-in-hole model. By default there is no
+floor (contact moves feel nothing) and the fastening verbs' primitives (SCREW, TWIST, the fastening
+presses) are refused before anything moves: there is no contact model to run them on.
 """
+from __future__ import annotations
+
 import numpy as np
 
 from runtime import geometry as G
 from runtime import plan as P
-from runtime.cell import SafetyStop
+from runtime.cell import Backend, SafetyStop
+from runtime.verbs import fastening_kind
 
 
-class FakeCell:
+class FakeBackend(Backend):
     name = "fake"
     cycle_s = 1 / 240
     force_range_n = 200.0
@@ -36,21 +42,26 @@ class FakeCell:
         self.moves, self.servos, self.requests, self.carried = [], [], [], []
         self.bias_resets = 0
         self.held = None
-        self._unsupported = unsupported or {}
+        self._unsupported = unsupported     # KIND -> why it is refused; None: the fastening verbs
 
-    def time_s(self):
+    def time_s(self) -> float:
         return self.t
 
-    def unsupported(self, prim):
-        return self._unsupported.get(prim.KIND)
+    def refusal(self, prim) -> str | None:
+        """What the test asked it to refuse (`unsupported`: KIND -> why); else a fastening verb's
+        primitive, which needs a contact model."""
+        if self._unsupported is not None:
+            return self._unsupported.get(prim.KIND)
+        kind = fastening_kind(prim)
+        return f"{prim.KIND} is not executable on the fake backend: it has no {kind} contact model" if kind else None
 
-    def request(self, obj):
+    def request(self, obj: str) -> np.ndarray:
         self.requests.append(obj)
         t = np.array(self.model.object_in_base(obj))
         t[:3, 3] += self.grant_offset
         return t
 
-    def flange(self):
+    def flange(self) -> np.ndarray:
         return self.T.copy()
 
     def pose(self):
@@ -63,7 +74,7 @@ class FakeCell:
         fz = -self.k * pen if pen > 0 else 0.0
         return np.array([0, 0, fz, 0, -fz * self.lever_mm / 1000.0, 0])
 
-    def move_flange(self, pose, speed, force_limit_n):
+    def move_flange(self, pose: np.ndarray, speed_mm_s: float, force_limit_n: float) -> None:
         self.T = np.array(pose, dtype=float)
         self.moves.append(self.pose())
         self.t += 1.0
@@ -71,35 +82,35 @@ class FakeCell:
         if f > force_limit_n:
             raise SafetyStop("collision", f"{f:.1f} N")
 
-    def servo_flange(self, pose):
+    def servo_flange(self, pose: np.ndarray) -> None:
         self.T = np.array(pose, dtype=float)
         self.servos.append(self.pose())
         self.t += self.cycle_s
 
-    def wrench(self):
+    def wrench(self) -> np.ndarray:
         self.reads += 1
         if self.stale_after is not None and self.reads > self.stale_after:
             raise SafetyStop("stale_sensor", "the same reading 50 times while moving")
         return self._force()
 
-    def reset_bias(self):
+    def reset_bias(self) -> None:
         self.bias_resets += 1
 
-    def grasp(self, obj):
+    def grasp(self, obj: str) -> bool:
         self.held = obj if self.grasp_ok else None
         return self.grasp_ok
 
-    def release(self):
+    def release(self) -> None:
         self.released_at.append((self.held, self.pose()))
         self.held = None
 
-    def dwell(self, s):
-        self.t += s
+    def dwell(self, seconds: float) -> None:
+        self.t += seconds
 
-    def carry_away(self, obj):
+    def carry_away(self, obj: str) -> None:
         self.carried.append(obj)
 
-    def mating_io(self, peg_side, hole_side):
+    def mating_io(self, peg_side: str, hole_side: str):
         from runtime.control.quasistatic import QuasiStaticPegHole
         io = QuasiStaticPegHole(offset_mm=(0.3, 0.0), seed=1)
         base = self.t
@@ -107,8 +118,8 @@ class FakeCell:
         io.time_s = lambda: base + io_time()     # cell time goes on inside the mating
         return io
 
-    def snapshot(self):
+    def snapshot(self) -> dict:
         return {"joints_deg": [0, 0, 0, 0, 0], "steps": [0, 0, 0, 0, 0], "flange": list(self.pose())}
 
-    def close(self):
+    def close(self) -> None:
         pass
