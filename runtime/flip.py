@@ -111,7 +111,7 @@ def flip_over(ex, prim) -> tuple[str, str] | None:
     # 6. look
     seen = np.asarray(cell.locate(prim.obj), float)
     ex._event("locate", obj=prim.obj, pose=[round(float(v), 3) for v in seen[:3, 3]])
-    why = _flip_failed(obj, seen, model.object_in_base(st_obj.name), st_obj)
+    why = flip_failed(obj, seen, model.object_in_base(st_obj.name), st_obj)
     if why:
         return why
     # 7. regrasp from the other side: {G} = T_obj · FLIP · grasp, the jaws' yaw as the hand's now
@@ -174,7 +174,7 @@ def _rim_offset(obj, R_obj: np.ndarray) -> np.ndarray:
     return rim
 
 
-def _flip_failed(obj, seen: np.ndarray, T_box: np.ndarray, st_obj) -> tuple[str, str] | None:
+def flip_failed(obj, seen: np.ndarray, T_box: np.ndarray, st_obj) -> tuple[str, str] | None:
     """What the vision says about the part on the ledge: None when it lies turned over."""
     p = (G.inverse(T_box) @ np.append(seen[:3, 3], 1.0))[:3]      # the part's centre in the ledge's frame
     sx, sy, sz = st_obj.size_mm

@@ -39,7 +39,7 @@ def open_view(args, backend, executor, prog: str = "tal run"):
     problem = display_problem()
     if problem is None:
         try:
-            view = _view_of(backend, args.speed)
+            view = view_of(backend, args.speed)
         except ViewerUnavailable as exc:
             problem = str(exc)
     if problem is not None:
@@ -70,7 +70,7 @@ def open_view(args, backend, executor, prog: str = "tal run"):
     return view
 
 
-def _view_of(backend, speed: float):
+def view_of(backend, speed: float):
     """The simulated cell's own window, or for a serial cell its mirror: the cell model with the
     arm where the SIR-1's encoders say it is (runtime/sim/viewer.py, MirrorView)."""
     from runtime.sim.viewer import LiveView, MirrorView

@@ -132,9 +132,9 @@ def test_a_part_nobody_grasps_falls_off_the_end_and_is_fed_again(thesis_cell):
     c = cell.conveyor
     b.request(PEG)
     t_pick = b.grant_info(PEG)["t_pick"]
-    b._wait(t_pick + c.run_out_mm / c.speed_mm_s - b.time_s() - 0.1)
+    b.wait(t_pick + c.run_out_mm / c.speed_mm_s - b.time_s() - 0.1)
     assert PEG in b.belt.riders                      # still on the run-out
-    b._wait(0.2)
+    b.wait(0.2)
     assert PEG not in b.belt.riders and b.sim._object(PEG).state == "parked"
     assert [e["event"] for e in b.belt.events] == ["fed", "fell_off"] and b.belt.scrapped == 1
     b.request(PEG)                                    # the feeder has another
@@ -146,7 +146,7 @@ def test_a_recirculated_part_comes_back_after_a_lap(thesis_cell):
     b = backend(cell)
     c = cell.conveyor
     b.request(PEG)
-    b._wait(b.grant_info(PEG)["t_pick"] + c.run_out_mm / c.speed_mm_s + 0.1 - b.time_s())
+    b.wait(b.grant_info(PEG)["t_pick"] + c.run_out_mm / c.speed_mm_s + 0.1 - b.time_s())
     assert b.belt.events[-1]["event"] == "recirculated" and b.belt.scrapped == 0
     back = b.belt.back_at[PEG]
     b.request(PEG)
@@ -160,11 +160,11 @@ def test_a_scene_reset_empties_the_belt(thesis_cell):
     cell = fast(thesis_cell, on_miss="recirculate")
     b = backend(cell)
     b.request(PEG)
-    b._wait(b.grant_info(PEG)["t_pick"] + 1.0 - b.time_s())       # gone round: back at the feeder later
+    b.wait(b.grant_info(PEG)["t_pick"] + 1.0 - b.time_s())       # gone round: back at the feeder later
     assert PEG in b.belt.back_at
     b.request("PEG1")
     b.sim.reset()
-    b._wait(0.1)
+    b.wait(0.1)
     assert not b.belt.riders and not b.belt.back_at
     t0 = b.time_s()
     b.request(PEG)                                   # fed at once, not after the old lap's end
@@ -200,7 +200,7 @@ def test_stop_at_end_presents_the_part_stopped_at_the_end_of_the_belt(thesis_cel
     # at the end stop (the scatter of before), and it stays there
     assert np.linalg.norm(pose[:3, 3] - cell.object_in_base(PEG)[:3, 3]) < 3.0
     where = b.sim.object_pose(PEG)[:3, 3]
-    b._wait(2.0)
+    b.wait(2.0)
     assert np.linalg.norm(b.sim.object_pose(PEG)[:3, 3] - where) < 0.5 and PEG in b.belt.waiting
 
 
@@ -226,7 +226,7 @@ def test_a_late_hand_catches_the_part_up(thesis_cell):
     b = backend(thesis_cell)
     approach, grasp = grasp_pose(thesis_cell, b)
     b.move_flange(approach, 100.0, 100.0)
-    b._wait(b.grant_info(PEG)["t_pick"] - b.time_s() + 0.6)    # 18 mm past the pick point already
+    b.wait(b.grant_info(PEG)["t_pick"] - b.time_s() + 0.6)    # 18 mm past the pick point already
     b.move_flange(grasp, 100.0, 100.0)
     assert b.grasp(PEG) and b.tracked[-1]["hand_early_s"] < 0
 
@@ -239,7 +239,7 @@ def test_a_hand_beside_the_part_misses_it_objfail_and_the_part_falls_off(thesis_
     b.move_flange(off, 100.0, 100.0)
     assert not b.grasp(PEG)
     assert "not between the jaws" in b.tracked[-1]["outcome"]
-    b._wait(4.0)
+    b.wait(4.0)
     assert b.belt.events[-1]["event"] == "fell_off"
 
 
@@ -247,7 +247,7 @@ def test_a_hand_that_never_comes_sees_the_part_fall_off(thesis_cell):
     b = backend(thesis_cell)
     approach, grasp = grasp_pose(thesis_cell, b)
     b.move_flange(approach, 100.0, 100.0)
-    b._wait(b.grant_info(PEG)["t_pick"] - b.time_s() + 2.5)    # 75 of the 80 mm run-out gone
+    b.wait(b.grant_info(PEG)["t_pick"] - b.time_s() + 2.5)    # 75 of the 80 mm run-out gone
     b.move_flange(grasp, 100.0, 100.0)
     assert not b.grasp(PEG)                          # OBJFAIL: gone while the hand came down, or as it chased
     assert b.belt.events[-1]["event"] == "fell_off" and b.sim.held() is None

@@ -130,7 +130,7 @@ def test_disconnect_replaces_the_pty_and_its_link(tmp_path, world):
 def test_tcp_serves_only_127_0_0_1_and_survives_reconnects():
     with EmulatedCell(transport="tcp", byte_timing=False) as cell:
         assert cell.arm_url.startswith("socket://127.0.0.1:")
-        assert cell.arm.link._srv.getsockname()[0] == "127.0.0.1"
+        assert cell.arm.link.address[0] == "127.0.0.1"
         for _ in range(2):
             with serial.serial_for_url(cell.arm_url, timeout=0.5) as arm:
                 assert _ask(arm, b"R B\r\n", 8) == b"     0\r?"

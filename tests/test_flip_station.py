@@ -37,7 +37,7 @@ def _on_ledge(cell, turned: bool, tilt_deg: float = 0.0, shift=(0.0, 0.0, 0.0)):
 ])
 def test_the_vision_tells_a_turned_part_from_each_failed_flip(thesis_cell, pose, kind):
     seen = _on_ledge(thesis_cell, **pose)
-    got = flip._flip_failed(thesis_cell.objects["WASHER10"], seen, thesis_cell.object_in_base("FLIPPER"),
+    got = flip.flip_failed(thesis_cell.objects["WASHER10"], seen, thesis_cell.object_in_base("FLIPPER"),
                             thesis_cell.objects["FLIPPER"])
     assert (got[0] if got else None) == kind, got
 

@@ -48,7 +48,7 @@ def test_the_harness_counts_tracebacks_and_hangs_and_keeps_the_inputs(tmp_path):
 
 
 def test_a_real_traceback_is_caught_in_process(tmp_path, monkeypatch):
-    run_fuzz._prepare(tmp_path)
+    run_fuzz.prepare(tmp_path)
     from tal import cmd_check
     monkeypatch.setattr(cmd_check, "main", lambda args: 1 / 0)
     kind, text = run_fuzz.run_case("programs", b"x", tmp_path)

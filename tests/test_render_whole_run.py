@@ -34,11 +34,11 @@ def test_free_motion_is_recorded_and_labelled(sim):
         for _ in range(10):
             sim.advance(0.05)                                  # the backend stepping the cell: no cycles
         assert len(rec.frames) == 5                            # a frame every 0.1 s of cell time
-        assert rec._label_rec == {"line": 4, "phase": "move approach"}
+        assert rec.label == {"line": 4, "phase": "move approach"}
         assert all(f.shape == (120, 160, 3) and f.std() > 10 for f in rec.frames)
         cycle = {"line": 4, "phase": "contact", "wrench": [0, 0, -1.0, 0, 0, 0]}
         rec(cycle)                                             # a control cycle labels its own frame
-        assert rec._label_rec["phase"] == "contact"
+        assert rec.label["phase"] == "contact"
     finally:
         rec.close()
     assert "advance" not in vars(sim)                          # the cell is as it was

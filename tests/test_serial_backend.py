@@ -384,7 +384,7 @@ def mating(make, thesis_cell):
 
 def test_mating_wrench_is_the_push_on_the_hole_in_h_about_the_tip(mating, thesis_cell):
     emu, world, b, io = mating
-    tip_s = io._tip_in_sensor_mm() / 1000.0
+    tip_s = io.tip_in_sensor_mm() / 1000.0
     f_h = np.array([1.5, -2.0, -10.0])                 # a push down with a sideways rub, in {H}
     r_hs = thesis_cell.T_H_S(HOLE)[:3, :3]
     f_s = r_hs @ f_h
@@ -402,12 +402,12 @@ def test_mating_wrench_is_the_push_on_the_hole_in_h_about_the_tip(mating, thesis
 
 def test_cf_z_follows_the_tip_into_the_hole(mating):
     emu, world, b, io = mating
-    z0, d0 = io._tip_in_sensor_mm()[2], io.depth_mm()
+    z0, d0 = io.tip_in_sensor_mm()[2], io.depth_mm()
     assert emu.sensor.frame == [0, 0, round(z0)]
     for _ in range(10):
         io.move(0, 0, -0.3)
     assert io.depth_mm() == pytest.approx(d0 + 3.0, abs=0.25)
-    assert emu.sensor.frame[2] == round(io._tip_in_sensor_mm()[2]) == pytest.approx(z0 - 3.0, abs=1.01)
+    assert emu.sensor.frame[2] == round(io.tip_in_sensor_mm()[2]) == pytest.approx(z0 - 3.0, abs=1.01)
 
 
 def test_mating_moves_follow_the_hole_axes_in_whole_steps(mating):
@@ -474,9 +474,9 @@ def test_free_motion_has_a_deadline_when_every_move_reply_is_lost(make, thesis_c
     b = SerialBackend(thesis_cell, emu.arm_url, emu.sensor_url, emu.presenter_url, timeout_s=T)
     goal = np.array(ROBOT.reach(*far).steps)
     start = np.array(b.steps()[:5])
-    path = b._path_mm(start, goal)
+    path = b.path_mm(start, goal)
     n = math.ceil(path / b.max_unsensed_mm)
-    level = b._level_for(goal - start, path, 100.0)
+    level = b.level_for(goal - start, path, 100.0)
     bound = b.free_motion_bound_s(goal - start, path, 100.0, level, n)
     t0 = time.monotonic()
     with pytest.raises(SafetyStop) as stop:

@@ -64,7 +64,7 @@ def test_the_fixture_load_reaches_the_emulator_unbiased(cell):
     load = np.array(w.wrench())
     assert load == pytest.approx(w.sim.true_load(), abs=0.06)        # BLOCKS' weight, before any RB
     assert load[2] == pytest.approx(-cell.objects["BLOCKS"].mass_kg * 9.81, abs=0.2)
-    assert np.all(w.sim.sensor._point_m == 0)                         # CF is the emulator's, not the sim's
+    assert np.all(w.sim.sensor.frame_point_m == 0)                         # CF is the emulator's, not the sim's
 
 
 def test_the_conveyor_presents_and_refuses(cell):

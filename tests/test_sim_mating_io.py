@@ -77,7 +77,7 @@ def test_pressing_on_the_top_face_reads_fz_negative_about_the_tip(thesis_cell):
     # the contact is at the tip, so about the tip the moments are small, while
     # about the sensor's origin they are not (the hole is 20 mm off its axis)
     assert np.abs(w[3:5]).max() < 0.05
-    assert np.abs(sim.sensor.reading()[3:5] + np.cross(sim.sensor._point_m, sim.sensor.reading()[:3])[:2]).max() > 0.1
+    assert np.abs(sim.sensor.reading()[3:5] + np.cross(sim.sensor.frame_point_m, sim.sensor.reading()[:3])[:2]).max() > 0.1
 
 
 def test_step_quantised_moves_whole_motor_steps(thesis_cell):

@@ -331,7 +331,7 @@ def test_view_of_a_serial_cell_is_its_mirror(monkeypatch):
     from runtime.cellmodel import load_cell
     backend = types.SimpleNamespace(model=load_cell(os.path.join(ROOT, "programs", "cells", "thesis.toml")),
                                     joints_deg=lambda: [1, 2, 3, 4, 5], time_s=lambda: 3.0)
-    assert isinstance(viewing._view_of(backend, 1.0), Fake)
+    assert isinstance(viewing.view_of(backend, 1.0), Fake)
     assert made["joints"] == [1, 2, 3, 4, 5] and made["time"] == 3.0
     assert made["sim"].cell is backend.model
 

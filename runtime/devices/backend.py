@@ -270,8 +270,8 @@ class SerialBackend(Backend):
         start = np.array(self._steps[:5])
         if not (goal - start).any():
             return
-        path = self._path_mm(start, goal)
-        level = self._level_for(goal - start, path, speed_mm_s)
+        path = self.path_mm(start, goal)
+        level = self.level_for(goal - start, path, speed_mm_s)
         self._set_speed(level)
         n = max(1, math.ceil(path / self.max_unsensed_mm))
         seg_s = path / n / max(speed_mm_s, 1e-3)        # slower than the slowest level: wait between MOVEs
@@ -414,7 +414,7 @@ class SerialBackend(Backend):
             self._arm(self.arm.set_speed, level)
             self._level = level
 
-    def _path_mm(self, start, goal, samples: int = 16) -> float:
+    def path_mm(self, start, goal, samples: int = 16) -> float:
         """Gripper-point travel along the joint-interpolated path (mm), a turn
         counted at GRIP_POINT_MM from the wrist."""
         reach = np.array([0.0, 0.0, GRIP_POINT_MM, 1.0])
@@ -424,7 +424,7 @@ class SerialBackend(Backend):
             pts.append((np.asarray(self.robot.fk(q).matrix) @ reach)[:3])
         return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
 
-    def _level_for(self, delta5, path_mm: float, speed_mm_s: float) -> int:
+    def level_for(self, delta5, path_mm: float, speed_mm_s: float) -> int:
         """The fastest speed level whose move is not faster than asked."""
         delta = tuple(int(v) for v in delta5) + (0,)
         for level in range(7, -1, -1):
@@ -524,14 +524,14 @@ class SerialMatingIO(MatingFrames):
         q = self.b.joints_deg() if joints_deg is None else joints_deg
         return self._B_H @ np.asarray(self.robot.fk(q).matrix) @ self.T_P_W
 
-    def _tip_in_sensor_mm(self) -> np.ndarray:
+    def tip_in_sensor_mm(self) -> np.ndarray:
         return (self._T_S_B_inv @ self.T_H_B @ self.tip_in_hole()[:, 3])[:3]
 
     # ------------------------------------------------------ the interface
     def wrench(self) -> np.ndarray:
         w, cf_z = self.b.reading()
         f = w[:3]
-        lever_m = (self._tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
+        lever_m = (self.tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
         m = w[3:] - np.cross(lever_m, f)
         r = self._R_H_S
         return np.concatenate([f @ r, m @ r]) + 0.0
@@ -578,7 +578,7 @@ class SerialMatingIO(MatingFrames):
 
     def _update_cf(self) -> None:
         """CF Z to the tip's height in {S} when it has moved by cf_step_mm."""
-        z = int(round(min(max(self._tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
+        z = int(round(min(max(self.tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
         if abs(z - self.b._cf_z) >= self.cf_step_mm:
             self.b._sensor(self.b.fs.change_frame, 3, z)
             self.b._cf_z = z

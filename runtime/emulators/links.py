@@ -280,6 +280,11 @@ class TcpLink(Link):
     def connected(self) -> bool:
         return self._client is not None
 
+    @property
+    def address(self) -> tuple[str, int]:
+        """Where the socket listens (host, port)."""
+        return self._srv.getsockname()[:2]
+
     def _accept(self) -> None:
         conn, _ = self._srv.accept()
         if self._client is not None and not self._client_gone():

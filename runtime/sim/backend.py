@@ -71,7 +71,7 @@ class SimBackend(Backend):
         if self.belt is None:
             return self.sim.present(obj).matrix()
         try:
-            g = self.belt.request(obj, self._wait)
+            g = self.belt.request(obj, self.wait)
         except SimError as exc:
             raise CellError(f"the conveyor cannot present {obj}: {exc}") from None
         self.grants[obj] = g
@@ -97,7 +97,7 @@ class SimBackend(Backend):
             self._told = len(self.belt.events)
         return out
 
-    def _wait(self, seconds: float) -> None:
+    def wait(self, seconds: float) -> None:
         """The cell's time goes by, the arm holding where it is (the belt moves every cycle)."""
         n = max(0, math.ceil(seconds / self.cycle_s - 1e-9))
         for _ in range(n):

@@ -88,6 +88,11 @@ class FS6:
         """RF: moments about the sensor's origin again."""
         self._point_m = np.zeros(3)
 
+    @property
+    def frame_point_m(self) -> np.ndarray:
+        """The point of {S} the moments are reported about (CF; metres), a copy."""
+        return self._point_m.copy()
+
     # -- the output --------------------------------------------------------
     @property
     def over_range(self) -> bool:

@@ -37,6 +37,11 @@ class WholeRunRecorder(Recorder):
                 self._note(rec)
             trace.write = traced
 
+    @property
+    def label(self) -> dict | None:
+        """What the next frame's label says: the task's line and the arm's phase (None before a task)."""
+        return None if self._label_rec is None else dict(self._label_rec)
+
     def _note(self, rec: dict) -> None:
         """What the arm is doing, from a trace record (a cycle's own record labels its frame)."""
         ev = rec.get("event")

@@ -243,7 +243,7 @@ def cases(target: str, n: int, seed: int):
 _CELL_PROGRAM = 'CELL "cell.toml"\nSIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 GUARDED FORCETHR.EQ. 8.0\n'
 
 
-def _prepare(work: Path) -> None:
+def prepare(work: Path) -> None:
     """A folder where the programs' CELL paths ("cells/…", "../cells/…") all resolve."""
     for d in ("cells", "p/cells"):
         (work / d).mkdir(parents=True, exist_ok=True)
@@ -330,7 +330,7 @@ class Runner:
         self.timeout = timeout
         self.ctx = mp.get_context("spawn")
         self.work = tempfile.mkdtemp(prefix="tal-fuzz-")
-        _prepare(Path(self.work))
+        prepare(Path(self.work))
         self.proc = None
 
     def _start(self):
