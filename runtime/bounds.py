@@ -255,26 +255,38 @@ def resolve(limit: Limit, env: dict[str, float]) -> float | None:
     return float(limit)
 
 
-def violation(b: Bound, x: float, env: dict[str, float]) -> str | None:
-    """Why x breaks the bound (a phrase after the value), or None when it is within it.
+@dataclass(frozen=True)
+class Violation:
+    """How a value breaks its bound: `kind` (finite | whole | zero | low | high), the `phrase` that
+    says it, and whether the phrase names the limit it is compared with (`names_limit`: "is below
+    the sensor's force resolution (3.5 N)", read after the value; else "must be at least 2 mm")."""
+    kind: str
+    phrase: str
+    names_limit: bool = False
+
+
+def violation(b: Bound, x: float, env: dict[str, float]) -> Violation | None:
+    """How x breaks the bound, or None when it is within it.
 
     Written so that NaN (and inf) can never pass: every test is 'not (within)'."""
     unit = f" {b.unit}" if b.unit else ""
     if not math.isfinite(x):
-        return "must be a finite number"
+        return Violation("finite", "must be a finite number")
     if b.integer and x != int(x):
-        return "must be a whole number"
+        return Violation("whole", "must be a whole number")
     if b.nonzero and x == 0:
-        return "must not be zero"
+        return Violation("zero", "must not be zero")
     lo, hi = resolve(b.low, env), resolve(b.high, env)
     if lo is not None and not (x > lo if b.low_open else x >= lo):
         what = _name(b.low_what, b.low)
         if b.low_open and lo == 0:
-            return "must be greater than zero"
-        return f"is below {what}({_g(lo)}{unit})" if what else f"must be at least {_g(lo)}{unit}"
+            return Violation("low", "must be greater than zero")
+        return Violation("low", f"is below {what}({_g(lo)}{unit})", True) if what else \
+            Violation("low", f"must be at least {_g(lo)}{unit}")
     if hi is not None and not (x <= hi):
         what = _name(b.high_what, b.high)
-        return f"is beyond {what}({_g(hi)}{unit})" if what else f"must be at most {_g(hi)}{unit}"
+        return Violation("high", f"is beyond {what}({_g(hi)}{unit})", True) if what else \
+            Violation("high", f"must be at most {_g(hi)}{unit}")
     return None
 
 

@@ -42,9 +42,10 @@ class CellModelError(Exception):
     read and its content is at fault), so that callers need not match the message."""
 
     def __init__(self, path: str, key: str, message: str, line: int | None = None,
-                 problems: list["CellProblem"] | None = None, *, file: str = ""):
+                 problems: list["CellProblem"] | None = None, *, file: str = "", syntax: bool = False):
         self.path, self.key, self.message, self.line = path, key, message, line
         self.file = file
+        self.syntax = syntax        # the text is not TOML (the reader's syntax or value error)
         self.problems = problems or [CellProblem(path, key, message, line)]
         shown = [p.render() for p in self.problems[:MAX_PROBLEMS]]
         if len(self.problems) > MAX_PROBLEMS:
@@ -438,12 +439,13 @@ class _Reader:
         if math.isnan(x) and not (isinstance(v, float) and math.isnan(v)):
             return x         # already recorded
         b = bounds.cell_bound(key, carried, self.variant)
-        why = bounds.violation(b, x, self.env) if b else (None if math.isfinite(x) else "must be a finite number")
+        why = bounds.violation(b, x, self.env) if b else \
+            (None if math.isfinite(x) else bounds.Violation("finite", "must be a finite number"))
         if why is not None:
             unit = f" {b.unit}" if b and b.unit else ""
             source = f" ({b.source})" if b and math.isfinite(x) else ""
             shown = _shown(v, x, unit)
-            self.problem(key, f"{shown} {why}{source}" if why.startswith("is ") else f"{why}, got {shown}{source}")
+            self.problem(key, f"{shown} {why.phrase}{source}" if why.names_limit else f"{why.phrase}, got {shown}{source}")
             return math.nan
         return x
 
@@ -546,10 +548,10 @@ def loads_cell(text: str, path: str) -> CellModel:
         line = int(m.group(1)) if m else getattr(exc, "lineno", None)
         if m:
             msg = msg[: m.start()] + f" (column {m.group(2)})"
-        raise CellModelError(path, "", f"TOML syntax error: {msg}", line) from None
+        raise CellModelError(path, "", f"TOML syntax error: {msg}", line, syntax=True) from None
     except ValueError as exc:
         # tomllib turns an integer of over 4300 digits into int() and lets its ValueError out
-        raise CellModelError(path, "", f"TOML value error: {exc}".split("; use sys.")[0]) from None
+        raise CellModelError(path, "", f"TOML value error: {exc}".split("; use sys.")[0], syntax=True) from None
     return parse_cell(data, path, text)
 
 

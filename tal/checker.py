@@ -262,9 +262,8 @@ class Checker:
                 val = seen[name].value
                 unit = f" {b.unit}" if b.unit else ""
                 shown = f"{params[name]:g}{unit}"
-                if why.startswith("must not be zero") and b.nonzero_why:
-                    why = f"must not be zero: {b.nonzero_why}"
-                self.error(f"{name} of {shown} {why}" if why.startswith("is ") else f"{name} {why} (got {val.text})",
+                phrase = f"must not be zero: {b.nonzero_why}" if why.kind == "zero" and b.nonzero_why else why.phrase
+                self.error(f"{name} of {shown} {phrase}" if why.names_limit else f"{name} {phrase} (got {val.text})",
                            val.span, f"bound: {b.source}")
                 del params[name]
         return params

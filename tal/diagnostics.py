@@ -47,6 +47,7 @@ class Diagnostic:
     hint: str | None = None
     severity: str = "error"
     file: str = ""
+    code: str = ""          # what kind of diagnostic it is, for code that must tell (e.g. "not_a_program")
 
     def header(self, file: str | None = None) -> str:
         f = file if file is not None else self.file

@@ -140,13 +140,13 @@ def parse(text: str) -> tuple[Program, list[Diagnostic]]:
         first = min(d.span.line for d in diags)
         return Program((), ()), [Diagnostic(NOT_A_PROGRAM, Span.point(first, 1),
                                             "give a cell model with --cell PATH, or name it in the program: "
-                                            'CELL "cells/thesis.toml"')]
+                                            'CELL "cells/thesis.toml"', code="not_a_program")]
     return _build(statements), diags
 
 
 def is_not_a_program(diags: list[Diagnostic]) -> bool:
     """The parse found a cell model, not a program: nothing else is worth saying about it."""
-    return len(diags) == 1 and diags[0].message == NOT_A_PROGRAM
+    return len(diags) == 1 and diags[0].code == "not_a_program"
 
 
 # After a bad line, recovery parses a piece of this many lines, doubling it

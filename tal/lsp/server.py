@@ -159,7 +159,7 @@ class TalLanguageServer(LanguageServer):
         if uri not in self.workspace.text_documents and exc is None:
             return
         diags = []
-        if exc is not None and (exc.key or exc.line is not None or exc.message.startswith("TOML")):
+        if exc is not None and (exc.key or exc.line is not None or exc.syntax):
             line = max(1, exc.line or 1)
             lines = split_lines(self._open_buffer(path) or "")
             text = lines[line - 1] if line <= len(lines) else ""
