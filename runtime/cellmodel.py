@@ -29,7 +29,7 @@ from runtime.geometry import Frame
 from runtime.robots import registry
 from runtime.robots.base import Robot, RobotDataError
 from runtime.toml_lines import key_lines, line_of
-from runtime.sourcefile import SourceFileError, read_source, source_lines
+from runtime.sourcefile import SourceFileError, read_source
 from runtime.units import UnitError, to_internal
 
 

@@ -28,8 +28,8 @@ import dataclasses
 import functools
 import json
 import re
-from dataclasses import dataclass, field, fields
-from typing import Any, ClassVar, cast, get_type_hints
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar, cast
 
 import numpy as np
 

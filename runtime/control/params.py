@@ -31,8 +31,8 @@ class InsertParams:
     fx_th_n: float = 2.0
     fy_th_n: float = 2.0
     # The listing compares Mx(), My() with 2.0; with a tip frame this is far
-    # above what a 25 mm peg can build at 8 N (eq. 3.3 gives ~0.02 N·m), so the
-    # planner should compute the moment thresholds from eq. 3.3.
+    # above what a 25 mm peg can build at 8 N (eq. 3.3 gives ~0.02 N·m): the
+    # planner's Insert carries thresholds from eq. 3.3 (runtime/mechanics.py).
     mx_th_nm: float = 2.0
     my_th_nm: float = 2.0
     max_rep: int = 3

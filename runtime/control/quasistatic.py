@@ -108,7 +108,6 @@ class QuasiStaticPegHole:
         self.qc = np.array([offset_mm[0], offset_mm[1], start_height_mm,
                             math.radians(tilt_deg[0]), math.radians(tilt_deg[1])])
         self.q = self.qc.copy()
-        self._z0 = start_height_mm
         self._slide: list = []          # (kind, side, elastic pre-slide in mm)
         self._M, self._M_sig = None, ()  # stiffness kept for chord Newton
         self._t = 0.0

@@ -22,8 +22,6 @@ torque_limit and the sensor's range, and every cycle checks both).
 """
 from __future__ import annotations
 
-import math
-
 from runtime.sim.contacts.mount import grip_torque_nm
 from runtime.sim.contacts.thread import STRIP_DEG
 from runtime.verbs import common
@@ -40,7 +38,7 @@ NO_ENGAGEMENT_TURNS = 1.25   # a thread catches within its first turn
 
 def run(ex, prim, r) -> None:
     s = common.session(ex, "screw")
-    io, spec = s.io, s.io.spec
+    io = s.io
     n = s.notes
     if s.done:
         ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, skipped="the bolt is tightened")

@@ -81,14 +81,6 @@ class Instruction:
         """(phase, t_start, t_end) of each run of one phase, in cell time (as tal plot shades them)."""
         from tal.plots import phase_spans
         return phase_spans(self.t, self.phases)
-        dt = float(np.median(np.diff(self.t))) if n > 1 else 0.0
-        start = 0
-        for i in range(1, n + 1):
-            if i == n or self.phases[i] != self.phases[start]:
-                end = float(self.t[i]) if i < n else float(self.t[-1]) + dt
-                out.append((self.phases[start], float(self.t[start]), end))
-                start = i
-        return out
 
 
 @dataclass
