@@ -135,9 +135,15 @@ def test_refuses_what_the_simulator_refuses_and_the_fastening_verbs():
     # the simulator runs SCREW, PUSH_TWIST, FORCE_FIT and PEG_RETAIN on its contact models; the
     # serial cell has no way to turn the wrist under torque control or read a snap yet
     from runtime.verbs import fastening_kind
-    assert {P.Twist, P.Screw} <= set(backend_mod._NOT_YET)
-    assert all(fastening_kind(P.Press(line=1, direction=(0.0, 0.0, -1.0), distance_mm=1.0, force_n=1.0,
-                                      speed_mm_s=1.0, timeout_s=1.0, why=why)) for why in backend_mod._INTERFERENCE)
+    assert {P.Twist, P.Screw, P.Flip} <= set(SerialBackend.NOT_EXECUTABLE)
+    be = SerialBackend.__new__(SerialBackend)          # its refusals need no open line
+    for why in ("press_fit", "retain", "seat", "hold", "press"):
+        press = P.Press(line=1, direction=(0.0, 0.0, -1.0), distance_mm=1.0, force_n=1.0, speed_mm_s=1.0,
+                        timeout_s=1.0, why=why)
+        assert (be.unsupported(press) is not None) == bool(fastening_kind(press)), why
+    assert "not executable on this backend yet" in be.unsupported(P.Screw(line=1, obj="BOLT", hole_side="H", turns=1.0,
+                                                                          pitch_mm=1.0, torque_nm=1.0, push_force_n=1.0,
+                                                                          timeout_s=1.0, depth_mm=1.0))
 
 
 # ------------------------------------------------------------------ motion
@@ -379,7 +385,7 @@ def mating(make, thesis_cell):
 
 def test_mating_wrench_is_the_push_on_the_hole_in_h_about_the_tip(mating, thesis_cell):
     emu, world, b, io = mating
-    tip_s = io._tip_in_sensor_mm() / 1000.0
+    tip_s = io.tip_in_sensor_mm() / 1000.0
     f_h = np.array([1.5, -2.0, -10.0])                 # a push down with a sideways rub, in {H}
     r_hs = thesis_cell.T_H_S(HOLE)[:3, :3]
     f_s = r_hs @ f_h
@@ -397,12 +403,12 @@ def test_mating_wrench_is_the_push_on_the_hole_in_h_about_the_tip(mating, thesis
 
 def test_cf_z_follows_the_tip_into_the_hole(mating):
     emu, world, b, io = mating
-    z0, d0 = io._tip_in_sensor_mm()[2], io.depth_mm()
+    z0, d0 = io.tip_in_sensor_mm()[2], io.depth_mm()
     assert emu.sensor.frame == [0, 0, round(z0)]
     for _ in range(10):
         io.move(0, 0, -0.3)
     assert io.depth_mm() == pytest.approx(d0 + 3.0, abs=0.25)
-    assert emu.sensor.frame[2] == round(io._tip_in_sensor_mm()[2]) == pytest.approx(z0 - 3.0, abs=1.01)
+    assert emu.sensor.frame[2] == round(io.tip_in_sensor_mm()[2]) == pytest.approx(z0 - 3.0, abs=1.01)
 
 
 def test_mating_moves_follow_the_hole_axes_in_whole_steps(mating):
@@ -469,9 +475,9 @@ def test_free_motion_has_a_deadline_when_every_move_reply_is_lost(make, thesis_c
     b = SerialBackend(thesis_cell, emu.arm_url, emu.sensor_url, emu.presenter_url, timeout_s=T)
     goal = np.array(ROBOT.reach(*far).steps)
     start = np.array(b.steps()[:5])
-    path = b._path_mm(start, goal)
+    path = b.path_mm(start, goal)
     n = math.ceil(path / b.max_unsensed_mm)
-    level = b._level_for(goal - start, path, 100.0)
+    level = b.level_for(goal - start, path, 100.0)
     bound = b.free_motion_bound_s(goal - start, path, 100.0, level, n)
     t0 = time.monotonic()
     with pytest.raises(SafetyStop) as stop:

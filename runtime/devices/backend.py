@@ -68,7 +68,7 @@ import numpy as np
 
 from runtime import geometry as G
 from runtime import plan as P
-from runtime.cell import CellError, Limits, SafetyStop
+from runtime.cell import Backend, CellError, Limits, SafetyStop
 from runtime.interrupts import uninterrupted
 from runtime.conveyor import CANNOT_TRACK_SERIAL, presentation_bound_s
 from runtime.robots.sir1 import Unreachable
@@ -83,13 +83,6 @@ from .presenter_protocol import Refusal
 from .sir1 import Sir1Driver
 from .sir1_model import worst_duration_s
 
-# What this backend does not do (yet): the simulator's refusals, and the fastening verbs (SCREW, PUSH_TWIST,
-# FORCE_FIT, PEG_RETAIN), which the simulator runs on its contact models (runtime/sim/contacts/mount.py).
-_NOT_YET = {
-    P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
-    P.Screw: "screwing is not implemented on the serial cell yet",
-    P.Flip: "the cell has no flip station yet",
-}
 _INTERFERENCE = ("press_fit", "retain", "seat")
 
 SERVO_LEVEL = 7              # fine moves of a few steps: as fast as the motors go
@@ -140,8 +133,16 @@ def _serial_robot(model):
     return sir1
 
 
-class SerialBackend:
+class SerialBackend(Backend):
     name = "serial"
+    # What this backend does not do (yet): the simulator's refusals, and the fastening verbs (SCREW, PUSH_TWIST,
+    # FORCE_FIT, PEG_RETAIN, the press fits in refusal()), which the simulator runs on its contact models
+    # (runtime/sim/contacts/mount.py).
+    NOT_EXECUTABLE = {
+        P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
+        P.Screw: "screwing is not implemented on the serial cell yet",
+        P.Flip: "the cell has no flip station yet",
+    }
 
     def __init__(self, model, arm_url: str, sensor_url: str, presenter_url: str | None = None, *,
                  arm_baud: int = 9600, sensor_baud: int = 9600, sensor_rate: int | None = 38400,
@@ -216,10 +217,7 @@ class SerialBackend:
     def time_s(self) -> float:
         return time.monotonic() - self._t0
 
-    def unsupported(self, prim) -> str | None:
-        why = _NOT_YET.get(type(prim))
-        if why:
-            return f"{prim.KIND} is not executable on this backend yet: {why}"
+    def refusal(self, prim) -> str | None:
         if type(prim) is P.Press and prim.why in _INTERFERENCE:
             return (f"PRESS ({prim.why}) is not executable on this backend yet: interference fits "
                     f"are not implemented on the serial cell")
@@ -272,8 +270,8 @@ class SerialBackend:
         start = np.array(self._steps[:5])
         if not (goal - start).any():
             return
-        path = self._path_mm(start, goal)
-        level = self._level_for(goal - start, path, speed_mm_s)
+        path = self.path_mm(start, goal)
+        level = self.level_for(goal - start, path, speed_mm_s)
         self._set_speed(level)
         n = max(1, math.ceil(path / self.max_unsensed_mm))
         seg_s = path / n / max(speed_mm_s, 1e-3)        # slower than the slowest level: wait between MOVEs
@@ -416,7 +414,7 @@ class SerialBackend:
             self._arm(self.arm.set_speed, level)
             self._level = level
 
-    def _path_mm(self, start, goal, samples: int = 16) -> float:
+    def path_mm(self, start, goal, samples: int = 16) -> float:
         """Gripper-point travel along the joint-interpolated path (mm), a turn
         counted at GRIP_POINT_MM from the wrist."""
         reach = np.array([0.0, 0.0, GRIP_POINT_MM, 1.0])
@@ -426,7 +424,7 @@ class SerialBackend:
             pts.append((np.asarray(self.robot.fk(q).matrix) @ reach)[:3])
         return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
 
-    def _level_for(self, delta5, path_mm: float, speed_mm_s: float) -> int:
+    def level_for(self, delta5, path_mm: float, speed_mm_s: float) -> int:
         """The fastest speed level whose move is not faster than asked."""
         delta = tuple(int(v) for v in delta5) + (0,)
         for level in range(7, -1, -1):

@@ -52,14 +52,14 @@ class SerialMatingIO(MatingFrames):
         q = self.b.joints_deg() if joints_deg is None else joints_deg
         return self._B_H @ np.asarray(self.robot.fk(q).matrix) @ self.T_P_W
 
-    def _tip_in_sensor_mm(self) -> np.ndarray:
+    def tip_in_sensor_mm(self) -> np.ndarray:
         return (self._T_S_B_inv @ self.T_H_B @ self.tip_in_hole()[:, 3])[:3]
 
     # ------------------------------------------------------ the interface
     def wrench(self) -> np.ndarray:
         w, cf_z = self.b.reading()
         f = w[:3]
-        lever_m = (self._tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
+        lever_m = (self.tip_in_sensor_mm() - np.array([0.0, 0.0, cf_z])) / 1000.0
         m = w[3:] - np.cross(lever_m, f)
         r = self._R_H_S
         return np.concatenate([f @ r, m @ r]) + 0.0
@@ -90,7 +90,7 @@ class SerialMatingIO(MatingFrames):
 
     def _update_cf(self) -> None:
         """CF Z to the tip's height in {S} when it has moved by cf_step_mm."""
-        z = int(round(min(max(self._tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
+        z = int(round(min(max(self.tip_in_sensor_mm()[2], 0.0), ap.FRAME_MAX_MM)))
         if abs(z - self.b._cf_z) >= self.cf_step_mm:
             self.b._sensor(self.b.fs.change_frame, 3, z)
             self.b._cf_z = z
