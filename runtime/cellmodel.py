@@ -18,7 +18,8 @@ import functools
 import math
 import re
 import tomllib
-from typing import Any, NoReturn, cast
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, NoReturn, TypeVar, cast
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -358,6 +359,9 @@ def _first_end(o: Obj) -> str:
 # ---------------------------------------------------------------------------
 # reading and validation
 
+_T = TypeVar("_T")
+
+
 class _Bad(Exception):
     """A problem that makes the rest of its table meaningless (already recorded)."""
 
@@ -377,14 +381,14 @@ class _Reader:
         self.env: dict[str, float] = {}     # values read so far, for bounds that depend on them
         self.variant: str | None = None     # the sensor kind whose own bounds apply while reading [sensor]
 
-    def problem(self, key: str, message: str):
+    def problem(self, key: str, message: str) -> None:
         self.problems.append(CellProblem(self.path, key, message, line_of(self.lines, key)))
 
     def fail(self, key: str, message: str) -> NoReturn:
         self.problem(key, message)
         raise _Bad(key)
 
-    def guard(self, read, fallback):
+    def guard(self, read: Callable[[], _T], fallback: _T) -> _T:
         """read(), or `fallback` when it meets a problem of structure."""
         try:
             return read()
@@ -392,7 +396,7 @@ class _Reader:
             return fallback
 
     # typed getters ------------------------------------------------------
-    def table(self, data: dict, key: str, path: str, required=True) -> dict:
+    def table(self, data: dict, key: str, path: str, required: bool = True) -> dict:
         if key not in data:
             if required:
                 self.fail(_join(path, key), "missing table")
@@ -402,13 +406,14 @@ class _Reader:
             self.fail(_join(path, key), f"must be a table, not {_tname(v)}")
         return v
 
-    def known(self, data: dict, path: str, allowed: set[str]):
+    def known(self, data: dict, path: str, allowed: set[str]) -> None:
         for k in data:
             if k not in allowed:
                 hint = _nearest(k, allowed)
                 self.problem(_join(path, k), "unknown key" + (f" (did you mean '{hint}'?)" if hint else f"; expected one of {', '.join(sorted(allowed))}"))
 
-    def string(self, data: dict, key: str, path: str, default=None, choices=None) -> str:
+    def string(self, data: dict, key: str, path: str, default: str | None = None,
+               choices: Sequence[str] | None = None) -> str:
         if key not in data:
             if default is None:
                 self.fail(_join(path, key), "missing key")
@@ -420,7 +425,8 @@ class _Reader:
             self.fail(_join(path, key), f"'{v}' is not one of {', '.join(choices)}")
         return v
 
-    def number(self, data: dict, key: str, path: str, quantity: str, default=None, carried=False) -> float:
+    def number(self, data: dict, key: str, path: str, quantity: str, default: float | None = None,
+               carried: bool = False) -> float:
         full = _join(path, key)
         if key not in data:
             if default is None:
@@ -432,7 +438,7 @@ class _Reader:
         self.env[full] = v
         return v
 
-    def quantity(self, v, key: str, quantity: str, carried=False) -> float:
+    def quantity(self, v: object, key: str, quantity: str, carried: bool = False) -> float:
         """A value in TAL's unit for `quantity`, within its bound; NaN (recorded) when it is not."""
         x = self._value(v, key, quantity)
         if math.isnan(x) and not (isinstance(v, float) and math.isnan(v)):
@@ -447,7 +453,7 @@ class _Reader:
             return math.nan
         return x
 
-    def _value(self, v, key: str, quantity: str) -> float:
+    def _value(self, v: object, key: str, quantity: str) -> float:
         if isinstance(v, bool):
             self.problem(key, "must be a number, not a boolean")
             return math.nan
@@ -469,7 +475,8 @@ class _Reader:
         self.problem(key, f"must be a number, not {_tname(v)}")
         return math.nan
 
-    def vector(self, data: dict, key: str, path: str, n: int, quantity: str, default=None) -> tuple[float, ...]:
+    def vector(self, data: dict, key: str, path: str, n: int, quantity: str,
+               default: Iterable[float] | None = None) -> tuple[float, ...]:
         full = _join(path, key)
         if key not in data:
             if default is None:
@@ -482,7 +489,7 @@ class _Reader:
             return (math.nan,) * n
         return tuple(self.quantity(x, f"{full}[{i}]", quantity) for i, x in enumerate(v))
 
-    def frame(self, data: dict, key: str, path: str, required=True) -> Frame:
+    def frame(self, data: dict, key: str, path: str, required: bool = True) -> Frame:
         if key not in data and not required:
             return Frame()
         t = self.table(data, key, path)
@@ -490,11 +497,12 @@ class _Reader:
         self.known(t, p, {"xyz", "rpy"})
         return Frame(self.vector3(t, "xyz", p, "length", (0, 0, 0)), self.vector3(t, "rpy", p, "angle", (0, 0, 0)))
 
-    def vector3(self, data: dict, key: str, path: str, quantity: str, default=None) -> Vec3:
+    def vector3(self, data: dict, key: str, path: str, quantity: str,
+                default: Iterable[float] | None = None) -> Vec3:
         return cast(Vec3, self.vector(data, key, path, 3, quantity, default))
 
 
-def _shown(raw, x: float, unit: str) -> str:
+def _shown(raw: object, x: float, unit: str) -> str:
     """The value as the user wrote it (TOML's nan and inf, a string with its unit)."""
     if isinstance(raw, str):
         return f"'{raw}'" + (f" = {x:g}{unit}" if math.isfinite(x) else "")
@@ -509,11 +517,11 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
 
 
-def _tname(v) -> str:
+def _tname(v: object) -> str:
     return {dict: "a table", list: "a list", str: "a string", bool: "a boolean", int: "a number", float: "a number"}.get(type(v), type(v).__name__)
 
 
-def _nearest(word: str, choices) -> str | None:
+def _nearest(word: str, choices: Iterable[str]) -> str | None:
     import difflib
     m = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return m[0] if m else None
@@ -564,7 +572,8 @@ def parse_cell(data: dict, path: str, text: str = "") -> CellModel:
     on_flange = sensor is not None and sensor.on_flange
     T_S_B, T_C_B = r.guard(lambda: _frames(r, data, on_flange), (Frame(), Frame()))
     defaults = r.guard(lambda: _defaults(r, data), None)
-    objects, sides = r.guard(lambda: _objects(r, data), ({}, {}))
+    none: tuple[dict[str, Obj], dict[str, Side]] = ({}, {})
+    objects, sides = r.guard(lambda: _objects(r, data), none)
     if on_flange:
         for oname, obj in objects.items():
             if obj.location.kind == "fixed" and obj.location.frame == "S":
@@ -578,9 +587,11 @@ def parse_cell(data: dict, path: str, text: str = "") -> CellModel:
     for oname, obj in objects.items():
         r.guard(lambda: _check_assembled(r, oname, obj, objects, sides), None)
         _check_contact_lengths(r, oname, obj)
-    strategies = r.guard(lambda: _strategies(r, data), {})
+    strategies: dict[str, dict[str, float]] = r.guard(lambda: _strategies(r, data), {})
     if r.problems:
         raise CellModelError.of(r.problems)
+    # a guard's None fallback comes with a recorded problem, raised just above
+    assert sensor is not None and defaults is not None
     return CellModel(name, path, robot_kind, tool, sensor, T_S_B, T_C_B, defaults, objects, sides, lines, conveyor,
                 strategies, grip, gripper, rcc)
 
@@ -738,7 +749,7 @@ def _defaults(r: _Reader, data: dict) -> Defaults:
                              "screw_torque", "weld_time", "crimp_time", "max_tries", "on_failure", "unload_time",
                              "setup_time", "hold_travel"})
 
-    def n(key, quantity, default):
+    def n(key: str, quantity: str, default: float) -> float:
         return r.number(dt, key, "defaults", quantity, default)
     # force_limit and torque_limit first: other bounds refer to them
     force_limit, torque_limit, timeout = n("force_limit", "force", 100.0), n("torque_limit", "torque", 2.0), n("timeout", "time", 60.0)
@@ -796,7 +807,7 @@ def _objects(r: _Reader, data: dict) -> tuple[dict[str, Obj], dict[str, Side]]:
     return objects, sides
 
 
-def _check_assembled(r: _Reader, oname: str, obj: Obj, objects: dict[str, Obj], sides: dict[str, Side]):
+def _check_assembled(r: _Reader, oname: str, obj: Obj, objects: dict[str, Obj], sides: dict[str, Side]) -> None:
     loc = obj.location
     if loc.kind != "assembled":
         return

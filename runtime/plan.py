@@ -62,9 +62,9 @@ class Primitive:
     KIND: ClassVar[str] = ""
     line: int
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         d = self.__dict__   # frozen: write through the instance dict, once, at creation
-        scalars, vectors = _float_fields(type(self))
+        scalars, vectors = _float_fields(type(self))  # type: ignore[arg-type]  # a class is hashable (as in _text_tail)
         for name in scalars:
             d[name] = round(d[name], 3) + 0.0          # + 0.0: ints become floats, -0.0 becomes 0.0
         for name in vectors:
@@ -72,7 +72,7 @@ class Primitive:
 
 
 @functools.lru_cache(maxsize=None)
-def _float_fields(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def _float_fields(cls: type) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """Names of a primitive's float fields and float-tuple fields (rounded to 3 decimals)."""
     scalars = tuple(f.name for f in fields(cls) if f.type == "float")
     vectors = tuple(f.name for f in fields(cls) if str(f.type).startswith("tuple[float"))
@@ -266,7 +266,7 @@ class Plan:
 _WORD = re.compile(r"[A-Za-z0-9_.:+-]+")
 
 
-def _fmt(v) -> str:
+def _fmt(v: Any) -> str:
     t = type(v)
     if t is float:
         return f"{v:.3f}"
@@ -287,7 +287,7 @@ def _fmt_str(s: str) -> str:
 
 
 @functools.lru_cache(maxsize=None)
-def _text_fields(cls) -> tuple[tuple[str, object], ...]:
+def _text_fields(cls: type) -> tuple[tuple[str, object], ...]:
     return tuple((f.name, f.default) for f in fields(cls) if f.name != "line")
 
 
@@ -361,7 +361,7 @@ def _schedule_line(s: str) -> dict:
 _TOKEN = re.compile(r'(\w+)=("(?:[^"\\]|\\.)*"|\[[^\]]*\]|\S+)')
 
 
-def _parse_value(raw: str, typ):
+def _parse_value(raw: str, typ: object) -> object:
     t = str(typ)
     if raw.startswith('"'):
         return json.loads(raw)
@@ -386,7 +386,7 @@ def parse_primitive(line: str) -> Primitive:
     if cls is None:
         raise PlanFormatError(f"unknown primitive {kind}")
     hints = {f.name: f.type for f in fields(cls)}
-    kw = {"line": int(m.group(1))}
+    kw: dict[str, Any] = {"line": int(m.group(1))}
     for key, raw in _TOKEN.findall(m.group(3)):
         if key not in hints:
             raise PlanFormatError(f"{kind} has no field {key}")
@@ -397,7 +397,7 @@ def parse_primitive(line: str) -> Primitive:
         raise PlanFormatError(f"{kind}: {exc}") from None
 
 
-def _check_format(found) -> None:
+def _check_format(found: object) -> None:
     if found != PLAN_FORMAT:
         raise PlanFormatError(f"plan format {found}; this TAL reads format {PLAN_FORMAT}: compile the program again")
 

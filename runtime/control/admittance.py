@@ -156,7 +156,8 @@ class _Run:
         self.reliefs = 0
         self.best_depth = -math.inf
         self.relief_depth = -math.inf
-        self.history: deque = deque(maxlen=max(2, int(round(g.stall_s / dt))))
+        self.stall_n = max(2, int(round(g.stall_s / dt)))
+        self.history: deque = deque(maxlen=self.stall_n)
         self.wf: Optional[np.ndarray] = None                  # low-passed wrench
         self.yaw = YawRule.of(sup.io, p)                      # a pin pattern's turn about the axis
         self._yawing = False
@@ -270,7 +271,7 @@ class _Run:
     # -- stalls -----------------------------------------------------------------
     def _stalled(self) -> bool:
         h = self.history
-        if len(h) < h.maxlen:
+        if len(h) < self.stall_n:
             return False
         progress = h[-1][0] - h[0][0]
         pushing = min(ph for _, ph in h) >= 0.8 * self.f_d

@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 # FS6-120A figures (thesis Appendix B/F): what a reading can resolve and hold.
 FORCE_RESOLUTION_N = 0.1
@@ -61,7 +62,15 @@ class MatingIO(Protocol):
         ...
 
 
-def sensor_reading(force_n, torque_nm) -> np.ndarray:
+class TwistingIO(MatingIO, Protocol):
+    """A MatingIO that also turns the part about {H} z (a pin pattern's, for yaw.py)."""
+
+    def move(self, dx_mm: float, dy_mm: float, dz_mm: float,
+             drx_deg: float = 0.0, dry_deg: float = 0.0, drz_deg: float = 0.0) -> None:
+        ...
+
+
+def sensor_reading(force_n: ArrayLike, torque_nm: ArrayLike) -> np.ndarray:
     """Quantise and saturate a true wrench the way the FS6-120A reports it.
 
     For fakes and simulators that compute an exact contact wrench."""

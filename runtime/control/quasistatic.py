@@ -110,7 +110,8 @@ class QuasiStaticPegHole:
         self.q = self.qc.copy()
         self._z0 = start_height_mm
         self._slide: list = []          # (kind, side, elastic pre-slide in mm)
-        self._M, self._M_sig = None, ()  # stiffness kept for chord Newton
+        self._M: np.ndarray | None = None   # stiffness kept for chord Newton
+        self._M_sig: tuple[str, ...] = ()
         self._t = 0.0
         h = arm.centre_mm
         # Arm spring: energy 1/2 (J dq)^T K (J dq), J maps tip pose errors to

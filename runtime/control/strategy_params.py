@@ -18,8 +18,21 @@ import dataclasses
 import math
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
+from typing import Any, Protocol
+
+from .io import MatingIO
+from .result import MatingResult, PhaseHook
 
 THRESHOLDS = ("fz_th2_n", "fx_th_n", "fy_th_n", "mx_th_nm", "my_th_nm", "max_rep")
+
+
+class Strategy(Protocol):
+    """A mating strategy as the executor runs it (ThesisInsert, AdmittanceInsert, Configured)."""
+
+    @property
+    def name(self) -> str: ...
+
+    def run(self, io: MatingIO, params: Any, hook: PhaseHook | None = None) -> MatingResult: ...
 
 
 def _classes():
@@ -62,18 +75,18 @@ class Configured:
     """A strategy with the thresholds of its `[strategies.NAME]` table: runs the
     strategy with those thresholds in place of the plan's (a module-level class:
     it pickles to worker processes)."""
-    strategy: object
+    strategy: Strategy
     thresholds: tuple = ()           # ((key, value), ...)
 
     @property
     def name(self) -> str:
         return self.strategy.name
 
-    def run(self, io, params, hook=None):
+    def run(self, io: MatingIO, params: Any, hook: PhaseHook | None = None) -> MatingResult:
         return self.strategy.run(io, with_thresholds(params, dict(self.thresholds)), hook)
 
 
-def with_thresholds(params, values: dict):
+def with_thresholds(params: Any, values: dict) -> Any:
     if not values:
         return params
     if dataclasses.is_dataclass(params) and not isinstance(params, type):
@@ -81,7 +94,7 @@ def with_thresholds(params, values: dict):
     return SimpleNamespace(**{**vars(params), **values})
 
 
-def configured(name: str, table: dict | None = None):
+def configured(name: str, table: dict | None = None) -> Strategy:
     """The strategy `name` with a `[strategies.NAME]` table's values (ValueError for a bad one)."""
     table = dict(table or {})
     bad = check_table(name, table)

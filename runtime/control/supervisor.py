@@ -8,11 +8,11 @@ strategy can forget a check or hang past its timeout.
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional
+from typing import Callable, Optional, cast
 
 import numpy as np
 
-from .io import MatingIO
+from .io import MatingIO, TwistingIO
 from .result import Corrections, CycleSample, MatingResult, PhaseHook, PhaseSpan
 
 
@@ -56,7 +56,8 @@ class Supervisor:
             w = np.asarray(self.io.wrench(), dtype=float)
         except Exception as exc:
             # The executor stops motion; it still gets what happened so far.
-            exc.mating_result = self.result("stale_sensor", f"sensor: {exc}")
+            # an attribute on whatever the IO raised (the executor and bench read it with getattr)
+            setattr(exc, "mating_result", self.result("stale_sensor", f"sensor: {exc}"))
             raise
         self._reading = w
         f = float(np.linalg.norm(w[:3]))
@@ -85,7 +86,8 @@ class Supervisor:
     # -- what the strategy does -------------------------------------------
     def move(self, dx=0.0, dy=0.0, dz=0.0, drx=0.0, dry=0.0, drz=0.0) -> None:
         if drz:                 # a turn about the hole's axis: only a pin pattern's IO makes one (yaw.py)
-            self.io.move(float(dx), float(dy), float(dz), float(drx), float(dry), drz_deg=float(drz))
+            io = cast(TwistingIO, self.io)
+            io.move(float(dx), float(dy), float(dz), float(drx), float(dry), drz_deg=float(drz))
         else:
             self.io.move(float(dx), float(dy), float(dz), float(drx), float(dry))
         self._reading = None
