@@ -260,7 +260,7 @@ class AstekDriver:
     def change_limit(self, axis: int | str, value: float) -> None:
         """CL: limit of Fx..Mz (1..6 or 'FX'..'MZ'), in N or N·m."""
         code = LIMIT_CODE.get(str(axis).upper(), axis)
-        if code not in range(1, 7) or not 0 < float(value) <= p.FULL_SCALE[code - 1]:
+        if not isinstance(code, int) or code not in range(1, 7) or not 0 < float(value) <= p.FULL_SCALE[code - 1]:
             raise ValueError(f"change_limit: axis 1..6 and 0 < value <= full scale: {axis!r} {value!r}")
         self._query("CL", code, float(value))
 

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 from .errors import ProtocolError
 
@@ -278,14 +278,15 @@ def _num(text: str, integer: bool):
 
 
 def _check(key: str, args: tuple) -> None:
-    ok = {
+    checks: dict[str, Callable[..., bool]] = {
         "EO": lambda x, y: x in (1, 2, 3, 4),
         "CF": lambda x, y: x in (1, 2, 3) and 0 <= y <= FRAME_MAX_MM,
         "CL": lambda x, y: 1 <= x <= 6 and 0 < y <= FULL_SCALE[x - 1] + 1e-9,
         "CP": lambda x: x in PASSBAND_HZ,
         "CT": lambda x: 0 <= x <= THRESHOLD_MAX,
         "CR": lambda x: x in RATE_BAUD,
-    }.get(key)
+    }
+    ok = checks.get(key)
     if ok is not None and not ok(*args):
         raise ValueError(args)
 

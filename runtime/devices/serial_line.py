@@ -12,11 +12,13 @@ import time
 
 import serial
 
+_TermiosError: type[Exception]
 try:
     from termios import error as _TermiosError   # tcdrain/tcflush/tcsetattr raise it, not OSError
 except ImportError:  # not a POSIX system
-    class _TermiosError(Exception):
+    class _NoTermiosError(Exception):
         pass
+    _TermiosError = _NoTermiosError
 
 from .errors import DeviceDisconnected, DeviceError, DeviceTimeout, ProtocolError
 
@@ -191,7 +193,7 @@ class SerialLine:
 
     def pop_complete(self, terminator: bytes) -> list[bytes]:
         """Every complete segment in the buffer (terminator included)."""
-        out = []
+        out: list[bytes] = []
         while True:
             i = self._rx.find(terminator)
             if i < 0:

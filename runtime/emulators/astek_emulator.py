@@ -33,7 +33,7 @@ class AstekEmulator(DeviceEmulator):
         self.noise_counts = float(noise_counts)
         self._rng = random.Random(seed)
         self.period = 1.0 / min(float(data_rate_hz), p.MAX_DATA_RATE_HZ)
-        self.bias = (0.0,) * 6
+        self.bias: tuple[float, ...] = (0.0,) * 6
         self.frame = [0, 0, 0]
         self.limits = list(p.DEFAULT_LIMITS)
         self.passband = p.DEFAULT_PASSBAND
@@ -78,6 +78,7 @@ class AstekEmulator(DeviceEmulator):
 
     def _output(self) -> tuple[int, ...]:
         raw = self._raw()
+        assert self._lpf is not None    # _raw sets it
         values = {1: [r - b for r, b in zip(raw, self.bias)],
                   2: [f - b for f, b in zip(self._lpf, self.bias)],
                   3: list(self._lpf),

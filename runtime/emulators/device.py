@@ -96,7 +96,7 @@ class DeviceEmulator:
         kind = fault.kind if fault is not None else None
         if kind in ("noreply", "lost"):
             return
-        if kind == "delay" and self.wait(fault.delay_s):
+        if kind == "delay" and fault is not None and self.wait(fault.delay_s):
             return
         if kind == "garble":
             data = garble(data)

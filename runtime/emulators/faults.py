@@ -28,6 +28,8 @@ e.g. "R:garble", "DATA:frozen:count=0", "M:delay:s=0.5".
 from __future__ import annotations
 
 import threading
+from collections.abc import Iterable
+from typing import Any
 from dataclasses import dataclass, field
 
 from runtime.devices import astek_protocol, presenter_protocol, sir1_protocol
@@ -79,7 +81,7 @@ def parse_fault(text: str) -> FaultSpec:
     parts = text.strip().split(":")
     if len(parts) not in (2, 3) or not parts[0] or not parts[1]:
         raise ValueError(f"fault {text!r}: expected CMD:KIND[:count=N,after=N,s=SECONDS]")
-    kw = {}
+    kw: dict[str, Any] = {}
     if len(parts) == 3 and parts[2]:
         for item in parts[2].split(","):
             key, sep, value = item.partition("=")
@@ -96,7 +98,7 @@ def parse_fault(text: str) -> FaultSpec:
 class FaultPlan:
     """The active specs; the emulators ask it once per reply."""
 
-    def __init__(self, specs=()):
+    def __init__(self, specs: Iterable[FaultSpec | str] = ()):
         self._lock = threading.Lock()
         self._specs: list[FaultSpec] = []
         for s in specs:

@@ -293,6 +293,7 @@ class TcpLink(Link):
     def _client_gone(self) -> bool:
         """The current host has hung up but we have not read its EOF yet
         (a quick reconnect): peek without taking its pending bytes."""
+        assert self._client is not None     # the caller has a client
         try:
             return self._client.recv(1, socket.MSG_PEEK) == b""
         except BlockingIOError:
@@ -311,7 +312,9 @@ class TcpLink(Link):
     def recv(self, timeout: float) -> bytes:
         if self._srv.fileno() < 0:
             return b""
-        socks = [self._srv, self._wake_r] + ([self._client] if self._client else [])
+        socks: list[socket.socket | int] = [self._srv, self._wake_r]
+        if self._client:
+            socks.append(self._client)
         ready, _, _ = select.select(socks, [], [], max(0.0, timeout))
         if self._woken(ready):
             return b""

@@ -10,6 +10,9 @@ from runtime.devices import presenter_protocol as p
 from runtime.devices.errors import ProtocolError
 
 from .device import DeviceEmulator
+from .faults import FaultPlan
+from .links import Link
+from .world import SharedWorld
 
 
 POLL_S = 0.02              # how often a presentation that takes time is asked for its grant
@@ -18,7 +21,7 @@ POLL_S = 0.02              # how often a presentation that takes time is asked f
 class PresenterEmulator(DeviceEmulator):
     name = "presenter"
 
-    def __init__(self, link, world, faults=None):
+    def __init__(self, link: Link, world: SharedWorld, faults: FaultPlan | None = None):
         super().__init__(link, world, faults)
         self.requests: list[str] = []       # every object asked for, for tests
 

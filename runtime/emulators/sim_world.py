@@ -195,10 +195,12 @@ class SimWorld(World):
     def _close_on(self, g: int) -> None:
         """The fingers are g steps open: meet every part as wide as that."""
         gap = g * self.mm_per_step
-        for name in list(self._closing):
+        closing = self._closing
+        assert closing is not None      # called only while the fingers close
+        for name in list(closing):
             if self.width_mm(name) < gap - 1e-9:
                 continue
-            self._closing.remove(name)
+            closing.remove(name)
             if self.sim.grasp(name):
                 self.motors.stop_motor(GRIPPER)     # stalled on the part
                 self.grasps.append(name)
