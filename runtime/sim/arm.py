@@ -81,7 +81,7 @@ def build_arm(spec: mujoco.MjSpec, robot, tool_xyz_mm=(0.0, 0.0, 60.0)) -> ArmHa
     for i in range(5):
         name = f"link{i + 1}"
         if i == 0:
-            pos, quat = [0, 0, 0], [1, 0, 0, 0]
+            pos, quat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
         else:
             alpha, a, d = links[i - 1]
             pos, quat = [a / 1000.0, 0, d / 1000.0], _quat_rx(alpha)

@@ -74,7 +74,7 @@ def compliance(cell) -> list[str]:
         scenes.peg_over_hole(sim, PEG, HOLE, height_mm=10.0)
         d, body = sim.data, sim._objects["PEG3"].body
         sim.advance(0.3)
-        row = {"own": [], "whole": []}
+        row: dict[str, list] = {"own": [], "whole": []}
         for kind, ax, amount in (("F", 0, 1.0), ("F", 1, 1.0), ("F", 2, 5.0), ("M", 0, 0.02), ("M", 1, 0.02)):
             W0, P0 = sim.hand_pose(), sim.side_pose(PEG)
             R = W0[:3, :3]
@@ -166,12 +166,10 @@ def _timed(fn, sim) -> tuple[float, float, float, float]:
 
 
 def speed(cell) -> list[str]:
+    from runtime.control.params import InsertParams
+    from runtime.control.result import MatingResult
+    from runtime.control.thesis import ThesisInsert
     out = []
-    try:
-        from runtime.control.params import InsertParams
-        from runtime.control.thesis import ThesisInsert
-    except ImportError:                                   # pragma: no cover
-        ThesisInsert = None
     for label, make in (("reduced scene (PEG3, BLOCKS_SIDE4)", reduced),
                         ("whole thesis cell", lambda c: SimCell.from_cell(c, seed=1))):
         for off in (0.0, 0.3):
@@ -180,15 +178,14 @@ def speed(cell) -> list[str]:
             sps, rtf, simt, wall_rtf = _timed(lambda: scenes.insert_straight(io, 20.0, 10.0), sim)
             out.append(f"  {label}, straight push, offset {off} mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time "
                        f"per CPU second ({simt:.2f} s simulated; wall clock {wall_rtf:.1f}×)")
-        if ThesisInsert is not None:
-            sim = make(cell)
-            io = scenes.peg_over_hole(sim, PEG, HOLE, height_mm=1.0, offset_mm=(0.3, 0.2))
-            result = {}
-            sps, rtf, simt, wall_rtf = _timed(lambda: result.setdefault("r", ThesisInsert().run(
-                io, InsertParams(obj="PEG3", peg_side=PEG, hole_side=HOLE))), sim)
-            r = result["r"]
-            out.append(f"  {label}, thesis strategy, offset (0.3, 0.2) mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time "
-                       f"per CPU second ({simt:.2f} s simulated; wall clock {wall_rtf:.1f}×; ok={getattr(r, 'ok', '?')})")
+        sim = make(cell)
+        io = scenes.peg_over_hole(sim, PEG, HOLE, height_mm=1.0, offset_mm=(0.3, 0.2))
+        result: dict[str, MatingResult] = {}
+        sps, rtf, simt, wall_rtf = _timed(lambda: result.setdefault("r", ThesisInsert().run(
+            io, InsertParams(obj="PEG3", peg_side=PEG, hole_side=HOLE))), sim)
+        r = result["r"]
+        out.append(f"  {label}, thesis strategy, offset (0.3, 0.2) mm: {sps:7.0f} steps/s, {rtf:5.1f}× real time "
+                   f"per CPU second ({simt:.2f} s simulated; wall clock {wall_rtf:.1f}×; ok={getattr(r, 'ok', '?')})")
     return out
 
 

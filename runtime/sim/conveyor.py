@@ -181,7 +181,7 @@ class SimBelt:
         v = self.v + self._plane(disc(sim.rng, c.velocity_noise_mm_s))
         stamp = t_img + sim.rng.uniform(-c.time_noise_s, c.time_noise_s)
         yield c.locate_time_s
-        return Grant(name, frame_from_matrix(seen).matrix(), tuple(float(x) for x in v), stamp)
+        return Grant(name, frame_from_matrix(seen).matrix(), (float(v[0]), float(v[1]), float(v[2])), stamp)
 
     def _plane(self, xy: np.ndarray) -> np.ndarray:
         """A vector of the belt's plane, from its x, y in {C}."""

@@ -45,7 +45,7 @@ class FasteningIO:
         fixed = cell.objects[cell.sides[self.host_side].obj].location.kind == "fixed"
         self.T_H_B = cell.side_in_base(self.host_side) if fixed else None
         self.cycle_s = backend.cycle_s
-        self.target = None
+        self.target: np.ndarray | None = None     # {P}'s servo target in {B}, set by retarget()
         self.depth_offset_mm = 0.0
 
     # ------------------------------------------------------------ coupling
@@ -104,6 +104,8 @@ class FasteningIO:
 
     def move(self, dz_mm: float = 0.0, dturn_deg: float = 0.0) -> None:
         """One cycle: the {P} target dz_mm along {H}'s z (negative: in) and turned dturn_deg about it."""
+        if self.target is None:
+            raise CellError("FasteningIO.move before retarget()")
         t = self.target.copy()
         if dturn_deg:
             t = _turn_about_z(t, dturn_deg)

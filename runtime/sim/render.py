@@ -153,7 +153,7 @@ class Recorder:
     # ------------------------------------------------------------ frames
     def render(self, record: dict | None = None) -> np.ndarray:
         """The picture now (height × width × 3, uint8), labelled from a cycle record."""
-        if self._mjr is None:
+        if self._mjr is None or self._ctx is None:
             raise RenderUnavailable(self.problem or "the recorder is closed")
         self._ctx.make_current()
         self._aim()

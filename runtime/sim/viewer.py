@@ -87,7 +87,8 @@ class LiveView:
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.distance, cam.elevation = distance_m, elevation_deg
         self._flags = (mujoco.mjtVisFlag.mjVIS_CONTACTPOINT, mujoco.mjtVisFlag.mjVIS_CONTACTFORCE)
-        self.line, self.source, self.cycle = 0, "", None
+        self.line, self.source = 0, ""
+        self.cycle: dict | None = None
         self.mating = False
         self._wall0, self._sim0 = time.perf_counter(), sim.time
         self._last_sync = -math.inf

@@ -34,8 +34,9 @@ def run(ex, prim, r, nxt) -> bool:
     if not hasattr(ex.cell, "fastening_io"):
         return False                          # the backend refuses them in its preflight
     from runtime.verbs import common
-    if type(prim) is P.MoveGuarded and prim.why == "contact" and fastening_kind(nxt):
-        common.start(ex, fastening_kind(nxt), getattr(nxt, "hole_side", None))
+    next_kind = fastening_kind(nxt)
+    if type(prim) is P.MoveGuarded and prim.why == "contact" and next_kind:
+        common.start(ex, next_kind, getattr(nxt, "hole_side", None))
         return False                          # the contact itself is the executor's guarded move
     kind = fastening_kind(prim)
     if kind is None:

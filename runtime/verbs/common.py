@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from runtime.executor import MATFAIL, _TaskFailed
+
+if TYPE_CHECKING:
+    from runtime.sim.fastening_io import FasteningIO
 
 UNLOAD_N = 0.5          # the push is relieved when the axial force is below this
 UNLOAD_MAX_MM = 3.0     # ... or after backing off this far (the part is held by its model)
@@ -18,7 +22,7 @@ class Session:
     """One task's fastening: its model's IO and what the verb keeps between primitives (strokes)."""
     line: int
     kind: str
-    io: object
+    io: FasteningIO
     done: bool = False
     notes: dict = field(default_factory=dict)
 

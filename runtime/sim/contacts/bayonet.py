@@ -127,9 +127,9 @@ class Bayonet:
             _slot(parent, bs, math.degrees(2 * math.pi * k / bs.lugs), f"{prefix}_slot{k}", kw)
         # The spring: a plate on a preloaded joint spring, resting on its stop until the spigot meets it.
         plate = parent.add_body(name=f"{prefix}_plate", pos=[0, 0, -(bs.spring_start_mm + 0.5) * MM])
-        k = bs.spring_rate_n_mm / MM
-        plate.add_joint(name=f"{prefix}_spring", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, -1], stiffness=k,
-                        springref=-bs.spring_preload_n / k, range=[0.0, 20 * MM],
+        k_spring = bs.spring_rate_n_mm / MM
+        plate.add_joint(name=f"{prefix}_spring", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, -1], stiffness=k_spring,
+                        springref=-bs.spring_preload_n / k_spring, range=[0.0, 20 * MM],
                         limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=20.0, armature=0.02,
                         solref_limit=[0.002, 1.0], solimp_limit=[0.99, 0.9999, 1e-5, 0.5, 2.0])
         plate.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[r0 * 0.7 * MM] * 2 + [0.5 * MM], mass=0.002,
@@ -250,7 +250,10 @@ def push_twist(model: mujoco.MjModel, data: mujoco.MjData, bay: Bayonet, force_s
     twist are the cell model's, as the checker knows them."""
     bs, rec, dt = bay.spec, BayonetRun(), model.opt.timestep
     sv = _Servo(model, data, bay)
-    done = lambda outcome, st: (setattr(rec, "outcome", outcome), setattr(rec, "final", st), rec)[-1]  # noqa: E731
+
+    def done(outcome: str, st: BayonetState) -> BayonetRun:
+        rec.outcome, rec.final = outcome, st
+        return rec
     # 1. push until the force reaches FORCETHR
     while True:
         sv.z += speed_mm_s * MM * dt

@@ -48,6 +48,8 @@ UPDATE_EVERY = 4            # physics steps (2 ms at the cell's 0.5 ms step) bet
 EXIT_M = 1e-3               # a part drawn this far back out of its side (or above where it coupled) leaves the model
 MOVING_ARMATURE = 1e-2       # kg on its slide: the arm's own inertia drives it, not an assumed one
 
+Handle = TH.ScrewThread | PR.PressFit | SN.Snap | BY.Bayonet   # one per kind, in that order
+
 
 def grip_torque_nm(cell, part: str) -> float:
     """What the grasp carries about the part's axis: 2·μ·F_grip·r (two jaws, μ of the part,
@@ -66,7 +68,7 @@ class Mount:
     part: str                    # the part that is driven (held)
     part_side: str
     host_side: str
-    handle: object               # ScrewThread | PressFit | Snap | Bayonet
+    handle: Handle               # its kind's model: screw, force_fit, peg_retain, push_twist
     prefix: str
     host_body: str               # the body the model hangs from (fs6_plate or part_<peg>)
     moving: str                  # the model's moving body, the part is welded to it
@@ -79,7 +81,7 @@ class Mount:
     grip_nm: float = math.inf
 
     @property
-    def spec(self):
+    def spec(self) -> TH.ThreadSpec | PR.PressFitSpec | SN.SnapSpec | BY.BayonetSpec:
         return self.handle.spec
 
 
@@ -130,6 +132,8 @@ def build(spec: mujoco.MjSpec, cell, plate_name: str, T_plate_B_mm: np.ndarray, 
         mujoco.mju_mat2Quat(q, np.ascontiguousarray(t[:3, :3]).flatten())
         frame = spec.body(host_body).add_body(name=f"{prefix}_at", pos=list(t[:3, 3]), quat=list(q))
         n_act = len(spec.actuators)
+        handle: Handle
+        joints: tuple[str, ...]
         if kind == "screw":
             ts = TH.thread_from_cell(o, s, h, slip_torque_nm=1e9)
             handle = TH.ScrewThread.add(spec, frame, ts, prefix, mass_kg=MOVING_MASS_KG)
@@ -208,8 +212,8 @@ class Mounts:
             m.eq_data[mt.ids["lock"], 0] = 0.0
             m.geom_contype[mt.ids["geoms"]] = 0
             m.geom_conaffinity[mt.ids["geoms"]] = 0
-            if mt.kind == "screw":
-                th = mt.handle
+            th = mt.handle
+            if isinstance(th, TH.ScrewThread):
                 th.engaged = th.stripped = False
                 th._gall_turns0 = None
                 d.eq_active[th.ids["thread"]] = 0
@@ -228,7 +232,7 @@ class Mounts:
         # the part's end faces into the side (z against z): its x axis's angle about the side's axis
         angle = math.atan2(rel[1, 0], rel[0, 0])
         qs = mt.ids["q"]
-        if mt.kind == "peg_retain":
+        if isinstance(mt.handle, SN.Snap):     # peg_retain
             d.qpos[qs[0]] = mt.handle.start_mm * MM + depth      # the clip's slide: 0 at its start height
         else:
             d.qpos[qs[0]] = depth
@@ -287,18 +291,18 @@ class Mounts:
             q = float(d.qpos[mt.ids["q"][0]])
             mt.entered = mt.entered or q >= 0.0
             if (mt.entered and q < -EXIT_M) or q < mt.couple_q - EXIT_M:
-                if not (mt.kind == "screw" and mt.handle.engaged):
+                if not (isinstance(mt.handle, TH.ScrewThread) and mt.handle.engaged):
                     self.decouple(mt)          # drawn back out of the side: nothing holds it there
                     continue
-            if mt.kind == "screw":
-                th = mt.handle
+            th = mt.handle
+            if isinstance(th, TH.ScrewThread):
                 was = th.engaged
                 th.update(m, d)
                 if th.engaged and not was:             # caught: the head's seat is the stop now
                     m.jnt_range[mt.ids["jnt"][0]] = mt.ids["range"]
                     d.eq_active[th.ids["rest"]] = 0
-            elif mt.kind == "force_fit":
-                mt.handle.update(m, d)
+            elif isinstance(th, PR.PressFit):
+                th.update(m, d)
             if len(mt.ids["q"]) > 1 and math.isfinite(mt.grip_nm):
                 self._slip(mt, m, d)
 
@@ -333,18 +337,18 @@ class Mounts:
         d = self.sim.data
         q = [float(d.qpos[a]) for a in mt.ids["q"]]
         out = {"model": mt.kind, "advance_mm": round(q[0] / MM, 4)}
-        if mt.kind == "screw":
-            th = mt.handle
+        th = mt.handle
+        if isinstance(th, TH.ScrewThread):
             out.update(turns=round(q[1] / (2 * math.pi), 4), engaged=th.engaged, stripped=th.stripped,
                        clamp_n=round(th.spec.joint_stiffness_n_mm * max(0.0, -float(d.qpos[th.ids["qu"]]) / MM), 2))
-        elif mt.kind == "force_fit":
-            st = mt.handle.read(self.sim.model, d)
-            out.update(seated=bool(st.seated), lame_n=round(mt.spec.force_n(st.depth_mm), 3))
-        elif mt.kind == "push_twist":
-            st = mt.handle.read(self.sim.model, d)
-            out.update(angle_deg=round(st.angle_deg, 3), locked=bool(st.locked))
+        elif isinstance(th, PR.PressFit):
+            ps = th.read(self.sim.model, d)
+            out.update(seated=bool(ps.seated), lame_n=round(th.spec.force_n(ps.depth_mm), 3))
+        elif isinstance(th, BY.Bayonet):
+            bs = th.read(self.sim.model, d)
+            out.update(angle_deg=round(bs.angle_deg, 3), locked=bool(bs.locked))
         else:
-            st = mt.handle.read(self.sim.model, d)
+            st = th.read(self.sim.model, d)
             out.update(advance_mm=round(st.depth_mm, 4), bend_mm=round(st.bend_mm, 4), snapped=bool(st.snapped))
         if math.isfinite(mt.grip_nm):
             out["slip_deg"] = round(mt.slip_deg, 3)
