@@ -14,6 +14,7 @@ loses only those.
 """
 from __future__ import annotations
 
+import multiprocessing.pool
 import platform
 from typing import Callable, Iterable, Iterator, Optional
 
@@ -47,7 +48,7 @@ class LocalEngine:
         self.workers = workers
         self.mp_context = mp_context
         self.mismatches: list = []            # one machine: none
-        self._pool = None                     # kept from one map to the next (tal tune maps many)
+        self._pool: multiprocessing.pool.Pool | None = None   # kept from one map to the next (tal tune maps many)
 
     def imap_unordered(self, fn: Callable, tasks: Iterable) -> Iterator:
         tasks = list(tasks)

@@ -34,7 +34,7 @@ import os
 import subprocess
 import tomllib
 from dataclasses import asdict, dataclass, field, replace
-from typing import Callable, Iterator, Optional
+from typing import Callable, Iterator, Optional, TextIO
 
 from runtime.bench import SimTrialFactory, TrialOutcome, draw_trials, run_one
 
@@ -137,7 +137,7 @@ def parse_campaign(data: dict, path: str) -> Campaign:
             vals = [vals]
         if not vals:
             raise bad(f"grid.{k}", "an empty list sweeps nothing: leave the key out for the default")
-        out = []
+        out: list[str | float] = []
         for v in vals:
             if v == CELL and k not in ("lateral_mm", "tilt_deg"):
                 out.append(CELL)
@@ -279,9 +279,9 @@ def read_results(path: str, repair: bool = False) -> tuple[Optional[dict], list[
             if last:
                 break
             raise CampaignError(f"{path}:{n + 1}: not a JSON line (a results file is one JSON object a line)") from None
-        if n == 0:
+        if head is None:                 # the first line that is not blank is the header
             if not (isinstance(rec, dict) and rec.get("format") == FORMAT):
-                raise CampaignError(f"{path}:1: not a bench campaign's results file (no {FORMAT} header)")
+                raise CampaignError(f"{path}:{n + 1}: not a bench campaign's results file (no {FORMAT} header)")
             head = rec
         elif isinstance(rec, dict) and isinstance(rec.get("key"), dict):
             rows.append(rec)
@@ -307,7 +307,7 @@ def done_keys(path: str, head: dict, repair: bool = False) -> set:
     return {json.dumps(r["key"], sort_keys=True) for r in rows}
 
 
-def open_results(path: str, head: dict) -> tuple[set, "object"]:
+def open_results(path: str, head: dict) -> tuple[set, TextIO]:
     """The keys already done and the file open for appending. A new file gets the
     header; an old one must have the same header (MATCHED), else CampaignError."""
     done = done_keys(path, head, repair=True)

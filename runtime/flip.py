@@ -111,9 +111,9 @@ def flip_over(ex, prim) -> tuple[str, str] | None:
     # 6. look
     seen = np.asarray(cell.locate(prim.obj), float)
     ex._event("locate", obj=prim.obj, pose=[round(float(v), 3) for v in seen[:3, 3]])
-    why = _flip_failed(obj, seen, model.object_in_base(st_obj.name), st_obj)
-    if why:
-        return why
+    failed = _flip_failed(obj, seen, model.object_in_base(st_obj.name), st_obj)
+    if failed:
+        return failed
     # 7. regrasp from the other side: {G} = T_obj · FLIP · grasp, the jaws' yaw as the hand's now
     # (the part is round: any turn about its axis is the same grasp)
     g2 = G.FLIP @ g

@@ -45,7 +45,7 @@ def _clean(v):
 class Trace:
     def __init__(self, path: str | Path | None):
         self.path = str(path) if path else None
-        self._f = _open_locked(self.path) if path else None
+        self._f = _open_locked(self.path) if self.path else None
         self.records = 0
 
     def write(self, **record) -> None:

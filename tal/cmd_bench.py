@@ -121,6 +121,7 @@ def main(args) -> int:
             print_json(failure_json(comp))
         print(summary(comp), file=sys.stderr)
         return 2
+    assert comp.program is not None and comp.cell is not None and comp.plan is not None   # comp.ok
     refuse_input_as_output({"--plot": args.plot}, program_inputs(comp, args))
     from runtime.plan import Insert
     inserts = [p for p in comp.plan.primitives if isinstance(p, Insert)]
@@ -139,6 +140,7 @@ def main(args) -> int:
     low = 1.8 if sensor.kind == "fs6-120a" else 1.0
     if args.rate is not None and not low <= args.rate <= sensor.rate_hz:
         raise UsageError(f"--rate {args.rate:g}: the cell's sensor gives {low:g}..{sensor.rate_hz:g} Hz")
+    factory: bench.SimTrialFactory | bench.QuasiStaticTrialFactory
     if args.cell_kind == "sim":
         rate = args.rate if args.rate is not None else (sensor.rate_hz if args.ideal else 0.0)
         factory = bench.SimTrialFactory(cell_path=os.path.abspath(comp.cell_path), peg=ins.peg_side,
@@ -303,6 +305,7 @@ def compile_insertion(args, line, purpose: str):
     if not comp.ok:
         print(summary(comp), file=sys.stderr)
         return None, None
+    assert comp.program is not None and comp.cell is not None and comp.plan is not None   # comp.ok
     inserts = [p for p in comp.plan.primitives if isinstance(p, Insert) and (line is None or p.line == line)]
     if not inserts:
         raise UsageError(f"{comp.file}: no insertion{' on line %d' % line if line else ''} to {purpose}")
@@ -392,6 +395,7 @@ def report_main(args) -> int:
     chosen = R.select(rows, where)
     if not chosen:
         raise UsageError(f"{args.results}: no trials{' with ' + ', '.join(args.where) if where else ''}")
+    assert head is not None              # read_results gives trials only after a header
     if args.plot:
         from tal.plots import plot_campaign
         refuse_input_as_output({"--plot": args.plot}, [args.results])

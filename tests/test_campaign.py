@@ -64,6 +64,20 @@ def test_a_torn_last_line_is_cut_off_and_a_bad_one_before_it_is_an_error(tmp_pat
         C.read_results(str(path))
 
 
+def test_a_results_file_without_a_header_is_refused_not_reported(tmp_path, capsys):
+    # a blank first line once let the trials through without their header: the report then
+    # failed with a traceback (found by mypy: read_results' head could be None with trials)
+    path = tmp_path / "r.jsonl"
+    path.write_text("\n" + json.dumps({"key": {"index": 0}, "ok": True}) + "\n")
+    with pytest.raises(C.CampaignError, match=r"r\.jsonl:2: not a bench campaign's results file"):
+        C.read_results(str(path))
+    code, out, err = run_cli(["bench", "report", str(path)], capsys)
+    assert code == 2 and "not a bench campaign's results file" in err and "Traceback" not in err
+    path.write_text("\n" + json.dumps(HEAD) + "\n" + json.dumps({"key": {"index": 0}, "ok": True}) + "\n")
+    head, rows = C.read_results(str(path))
+    assert head == HEAD and len(rows) == 1        # a blank line before the header is only a blank line
+
+
 @pytest.mark.parametrize("field", ["campaign_hash", "git_commit", "mujoco"])
 def test_a_resume_refuses_the_results_of_another_campaign_or_code(tmp_path, field):
     path = tmp_path / "r.jsonl"

@@ -140,7 +140,7 @@ def task_tries(records: list[dict]) -> list[dict]:
 def from_traces(params: dict, shapes, traces: list[tuple[str, list[dict]]]) -> tuple[dict, list[str]]:
     by_line = {s.line: s for s in shapes}
     samples = defaultdict(list)           # param -> [seconds]
-    counts = defaultdict(lambda: [0, 0, 0, 0])   # line -> [tries, objfail, timeout, other matfail]
+    counts: defaultdict[int, list[int]] = defaultdict(lambda: [0, 0, 0, 0])   # line -> [tries, objfail, timeout, other matfail]
     present = []
     stopped = 0
     files = [f for f, _ in traces]

@@ -63,7 +63,7 @@ def solve(net) -> Solution:
     owners = phase_owner(net)
     mean_tokens = {p: float(v) for p, v in zip(names, per_place) if p not in owners}
     marked = {p: float(pi @ (marks[:, i] > 0)) for i, p in enumerate(names) if p not in owners}
-    held = {}
+    held: dict[str, np.ndarray] = {}
     for i, p in enumerate(names):
         for q_, mult in owners.get(p, {}).items():
             mean_tokens[q_] += mult * float(per_place[i])

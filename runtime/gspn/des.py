@@ -50,7 +50,7 @@ def simulate(net, count: str, horizon_s: float, warmup_s: float = 0.0, batches: 
     prio = [t.priority for t in ts]
     weight = [t.weight for t in ts]
     dists = [t.dist for t in ts]
-    consumers = [[] for _ in net.places]
+    consumers: list[list[int]] = [[] for _ in net.places]
     for j in range(nt):
         for i, _ in pre[j]:
             consumers[i].append(j)

@@ -47,7 +47,7 @@ def layout(net) -> dict:
                     depth[m] = max(depth.get(m, 0), depth[n] + 1)
         for n in members:
             depth.setdefault(n, max(depth.values()) + 1)
-        used = defaultdict(int)
+        used: defaultdict[tuple, int] = defaultdict(int)   # (depth, lane) -> nodes placed there
         for n in members:
             lane = _lane(n)
             key = (depth[n], lane)
@@ -73,7 +73,7 @@ def draw(net, path: str, title: str = "") -> None:
     ys = [y for _, y in pos.values()]
     w, h = max(xs) - min(xs) + 2.0, max(ys) - min(ys) + 1.6
     fig = plt.figure(figsize=(w, h))
-    ax = fig.add_axes([0, 0, 1, 1])
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     ax.set_xlim(min(xs) - 1.0, max(xs) + 1.0)
     ax.set_ylim(min(ys) - 0.8, max(ys) + 0.8)
     ax.set_aspect("equal")
@@ -135,7 +135,7 @@ def _lane(name: str) -> int:
 def _topological(start, succ, inside) -> list:
     """Nodes reachable from start inside the group, in an order where each comes after its predecessors
     (arcs into SCHED places, the cycles of rescheduling, left out)."""
-    indeg = defaultdict(int)
+    indeg: defaultdict[str, int] = defaultdict(int)
     seen, q = {start}, deque([start])
     while q:
         n = q.popleft()

@@ -88,6 +88,9 @@ class Fitted:
         return f"{kind}, mean {self.mean:.4g} s, CV {self.cv:.3g}"
 
 
+Distribution = Exponential | Deterministic | Erlang | Fitted
+
+
 def phase_count(dist, k_deterministic: int, k_max: int = 100) -> int:
     """Erlang phases that match the distribution's CV (1/CV² rounded, at most k_max: CV 0.1), k_deterministic
     for CV = 0.
@@ -118,7 +121,7 @@ class Transition:
     kind: str                 # IMMEDIATE | TIMED
     inputs: dict = field(default_factory=dict)    # place name -> multiplicity
     outputs: dict = field(default_factory=dict)
-    dist: object = None       # timed: a distribution above
+    dist: Distribution | None = None   # timed: a distribution above
     weight: float = 1.0       # immediate: relative probability among the enabled ones
     priority: int = 1         # immediate: higher fires first; timed transitions have 0
     cite: str = ""
@@ -132,6 +135,8 @@ class Transition:
 
     @property
     def rate(self) -> float:
+        if self.dist is None:
+            raise ValueError(f"{self.name} is immediate: it has no rate")
         return 1.0 / self.dist.mean
 
 

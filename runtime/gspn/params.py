@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from runtime import plan as P
-from runtime.gspn.net import Deterministic, Exponential, Fitted
+from runtime.gspn.net import Deterministic, Distribution, Exponential, Fitted
 
 ASSUMED = "assumed"
 
@@ -22,7 +22,7 @@ ASSUMED = "assumed"
 @dataclass(frozen=True)
 class Param:
     name: str
-    value: object             # a distribution (times) or a float (probabilities)
+    value: Distribution | float   # a distribution (times) or a float (probabilities)
     source: str               # "plan: ...", "assumed: ...", "bench FILE: ...", "trace FILE: ..."
     n: int = 0                # samples behind it (0: none, i.e. not measured)
 
@@ -30,8 +30,21 @@ class Param:
     def measured(self) -> bool:
         return self.n > 0
 
+    @property
+    def dist(self) -> Distribution:
+        if isinstance(self.value, (int, float)):
+            raise TypeError(f"{self.name} is a probability, not a distribution")
+        return self.value
+
+    @property
+    def probability(self) -> float:
+        if not isinstance(self.value, (int, float)):
+            raise TypeError(f"{self.name} is a distribution, not a probability")
+        return self.value
+
     def to_dict(self) -> dict:
         v = self.value
+        val: dict[str, object]
         if isinstance(v, float):
             val = {"probability": round(v, 6)}
         else:
@@ -66,10 +79,11 @@ def task_shapes(plan: P.Plan) -> list[TaskShape]:
     for step in plan.steps:
         stage = "grasp"
         secs = {"grasp": 0.0, "orient": 0.0, "mate": 0.0, "retract": 0.0}
-        why = {k: [] for k in secs}
+        why: dict[str, list[str]] = {k: [] for k in secs}
         obj, presented, removes, tout = "", False, False, 0.0
         mating_seen = False
-        insert_s, sides = 0.0, ()
+        insert_s = 0.0
+        sides: tuple[str, ...] = ()
         for prim in step.primitives:
             if isinstance(prim, P.Request):
                 presented, obj = True, prim.obj
@@ -112,7 +126,7 @@ def _duration(prim, pos):
 
 
 # Assumed values where nothing in the plan or the cell model gives them.  Each says so in its source.
-ASSUMED_TIMES = {
+ASSUMED_TIMES: dict[str, tuple[Distribution, str]] = {
     "feed": (Exponential(2.0), "assumed: a requested part is fed onto the belt in 2 s on average (exponential)"),
     "convey": (Deterministic(5.0), "assumed: the belt carries a part to its end in 5 s (500 mm at 100 mm/s)"),
     "locate": (Deterministic(0.5), "assumed: the vision system and position sensor locate a part in 0.5 s"),
@@ -128,7 +142,7 @@ MIN_STAGE_S = 0.05              # a stage the plan gives no time for still takes
 
 def defaults(plan: P.Plan) -> tuple[list[TaskShape], dict]:
     shapes = task_shapes(plan)
-    params = {}
+    params: dict[str, Param] = {}
     for key, (dist, src) in ASSUMED_TIMES.items():
         params[key] = Param(key, dist, src)
     for s in shapes:

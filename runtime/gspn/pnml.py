@@ -85,11 +85,17 @@ def read_pnml(text: str) -> dict:
         sub = el.find(f"p:{tag}/p:text", ns)
         return sub.text if sub is not None else None
 
+    def value(el, path):
+        sub = el.find(path, ns)
+        if sub is None or sub.text is None:
+            raise ValueError(f"PNML: {el.get('id')} has no {path.replace('p:', '')}")
+        return sub.text
+
     places = {p.get("id"): int(txt(p, "initialMarking") or 0) for p in root.iter(f"{{{PNML_NS}}}place")}
     trans = {}
     for t in root.iter(f"{{{PNML_NS}}}transition"):
-        trans[t.get("id")] = {"rate": float(t.find("p:rate/p:value", ns).text),
-                              "timed": t.find("p:timed/p:value", ns).text == "true",
+        trans[t.get("id")] = {"rate": float(value(t, "p:rate/p:value")),
+                              "timed": value(t, "p:timed/p:value") == "true",
                               "priority": int(txt(t, "priority") or 0)}
     arcs = [(a.get("source"), a.get("target"), int(txt(a, "inscription") or 1)) for a in root.iter(f"{{{PNML_NS}}}arc")]
     return {"places": places, "transitions": trans, "arcs": arcs}

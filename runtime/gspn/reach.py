@@ -230,7 +230,9 @@ class TangibleGraph:
 
 def tangible_graph(net, limit: int = 500_000) -> TangibleGraph:
     f = Firing(net)
-    index, markings, queue = {}, [], deque()
+    index: dict = {}                  # marking -> its tangible index
+    markings: list = []
+    queue: deque[int] = deque()
     memo: dict = {}
 
     def closure(m, stack=()):
@@ -266,7 +268,8 @@ def tangible_graph(net, limit: int = 500_000) -> TangibleGraph:
         return k
 
     initial = {idx(mt): p for mt, p in closure(net.initial_marking()).items()}
-    rows, cols, rates, enabled = [], [], [], []
+    rows, cols, rates = [], [], []
+    enabled: list[list[tuple[int, float]] | None] = []
     while queue:
         i = queue.popleft()
         m = markings[i]

@@ -23,7 +23,7 @@ measure far more; the mixture reproduces the measured outcome and its time.
 """
 from __future__ import annotations
 
-from runtime.gspn.net import Net
+from runtime.gspn.net import Distribution, Net
 from runtime.gspn.params import Param, TaskShape
 
 # The sentences behind the net (thesis ch. 6 and §2.2), quoted where they are used.
@@ -72,8 +72,8 @@ def build_station(shapes: list[TaskShape], params: dict[str, Param], belt_capaci
         net.place(f"SCHED_{s.line}", 1 if k == 0 else 0, Q_SCHED + f" — task of line {s.line} is next", f"task:{s.line}")
     net.place("PRODUCT_DONE", 0, "the last task has ended ASMFREE: the product is assembled", "station")
 
-    def dist(key):
-        return params[key].value
+    def dist(key: str) -> Distribution:
+        return params[key].dist
 
     for k, s in enumerate(shapes):
         L, g = f"L{s.line}", f"task:{s.line}"
@@ -93,7 +93,7 @@ def build_station(shapes: list[TaskShape], params: dict[str, Param], belt_capaci
             tried = net.place(f"GRASPED_{L}", 0, Q_GRASP + " — the gripper has closed", g)
             net.timed(f"track_grasp_{L}", {gnt: 1, busy: 1}, {tried: 1}, dist(f"{L}.grasp"), Q_GRASP, g, f"{L}.grasp")
             held = net.place(f"HELD_{L}", 0, Q_ORIENT + " — the part is held", g)
-            p_obj = params[f"{L}.p_objfail"].value
+            p_obj = params[f"{L}.p_objfail"].probability
             net.immediate(f"grasp_ok_{L}", {tried: 1}, {held: 1, "BELT_FREE": 1}, weight=1.0 - p_obj,
                           cite=Q_GRASP + " — the part leaves the belt", group=g, param=f"{L}.p_objfail")
             if p_obj > 0:
@@ -115,7 +115,7 @@ def build_station(shapes: list[TaskShape], params: dict[str, Param], belt_capaci
         if f"{L}.mate" in params:
             mating = net.place(f"MATING_{L}", 0, Q_MATE + " — the mating that succeeds", g)
             if s.mating:
-                p_to, p_other = params[f"{L}.p_timeout"].value, params[f"{L}.p_otherfail"].value
+                p_to, p_other = params[f"{L}.p_timeout"].probability, params[f"{L}.p_otherfail"].probability
                 if p_to + p_other < 1.0:      # else no mating ever succeeds: liveness will say so
                     net.immediate(f"mate_start_{L}", {positioned: 1}, {mating: 1}, weight=1.0 - p_to - p_other,
                                   cite=Q_MATE + " — the mating will succeed (measured frequency)", group=g,

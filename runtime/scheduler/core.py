@@ -117,7 +117,7 @@ class ScheduleResult:
     @property
     def steps(self) -> list[StepResult]:
         """The final result of each task that ran (the executor's RunResult.steps)."""
-        return [o.result for o in self.outcomes if o.tries]
+        return [o.tries[-1].result for o in self.outcomes if o.tries]
 
     @property
     def reschedules(self) -> int:

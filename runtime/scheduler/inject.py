@@ -60,7 +60,7 @@ class FaultyCell(CellWrapper):
         self.armed: list[dict] = []
         self._armed: Fault | None = None
         self._where = (0, 0, 0)
-        self._cycles = None                # control cycles since the grasp (None: not grasped yet)
+        self._cycles: int | None = None    # control cycles since the grasp (None: not grasped yet)
 
     def arm(self, product: int, line: int, number: int) -> None:
         self._where = (product, line, number)
