@@ -69,15 +69,15 @@ def _time(argv, repeat: int) -> float:
 
 def run(n: int, repeat: int) -> dict:
     tal = [sys.executable, "-m", "tal.cli"]
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory() as tmp_dir:
+        tmp = Path(tmp_dir)
         (tmp / "cells").mkdir()
         shutil.copy(ROOT / "programs" / "cells" / "thesis.toml", tmp / "cells" / "thesis.toml")
         prog = tmp / "big.tal"
         prog.write_text(program(n))
         check = _time(tal + ["check", str(prog)], repeat)
         comp = _time(tal + ["compile", str(prog), "-o", str(tmp / "big.plan")], repeat)
-        plan_lines = sum(1 for _ in open(tmp / "big.plan"))
+        plan_lines = len((tmp / "big.plan").read_text().splitlines())
     demo = _time(tal + ["check", str(ROOT / "programs" / "demo.tal")], repeat)
     return {"instructions": n, "check_s": round(check, 3), "compile_s": round(comp, 3),
             "compile_instructions_per_s": round(n / comp), "plan_lines": plan_lines, "demo_check_s": round(demo, 3)}

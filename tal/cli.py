@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from types import ModuleType
 
 # name -> one-line help; the module is tal.cmd_<name>
 COMMANDS = {
@@ -53,7 +54,7 @@ class _BadArguments(SystemExit):
         self.message = message
 
 
-def _load(name: str):
+def _load(name: str) -> ModuleType | None:
     try:
         return importlib.import_module(f"tal.cmd_{name}")
     except ModuleNotFoundError as exc:
@@ -62,7 +63,7 @@ def _load(name: str):
         raise
 
 
-def build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, object | None]:
+def build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, ModuleType | None]:
     parser = _Parser(prog="tal", description="TAL, a task-level assembly language")
     parser.add_argument("--version", action="version", version="tal 0.1.0")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -21,6 +21,7 @@ def main(args) -> int:
         if not comp.ok:
             print_json(failure_json(comp))
             return 1
+        assert comp.program is not None and comp.cell is not None and comp.plan is not None   # comp.ok
         print_json({"ok": True, "file": comp.file, "instructions": len(comp.program.instructions),
                     "cell": comp.cell.name, "diagnostics": comp.diagnostics_json()})
         return 0

@@ -49,6 +49,7 @@ def summary(comp: Compilation) -> str:
     ins = len(comp.program.instructions) if comp.program else 0
     if n:
         return f"{comp.file}: {n} error{'s' if n != 1 else ''}"
+    assert comp.cell is not None     # no error: the cell model was read
     return f"{comp.file}: ok, {ins} instruction{'s' if ins != 1 else ''}, cell {comp.cell.name}"
 
 

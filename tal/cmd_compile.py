@@ -27,6 +27,7 @@ def main(args) -> int:
             print_json(failure_json(comp))
         print(summary(comp), file=sys.stderr)
         return 1
+    assert comp.program is not None and comp.cell is not None and comp.plan is not None   # comp.ok
     refuse_input_as_output({"-o": args.output}, program_inputs(comp, args))
     out = to_text(comp.plan) if args.format == "text" else json.dumps(to_json(comp.plan), indent=1) + "\n"
     if args.output:

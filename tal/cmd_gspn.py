@@ -96,6 +96,7 @@ def _main(args) -> int:
     comp = compile_args(args)
     if not comp.ok:
         raise _Failure("compile", summary(comp), 1, comp.diagnostics_json())
+    assert comp.program is not None and comp.cell is not None and comp.plan is not None   # comp.ok
 
     from runtime.gspn import analysis, calibrate, params as gparams
     from runtime.trace import read_trace

@@ -95,6 +95,7 @@ def main(args) -> int:
         print(json.dumps(_json(result, rows, comp, ins, cond)))
         return 0
     b, r, d = result.best, result.retest, result.default_retest
+    assert b is not None and r is not None and d is not None    # tune() sets them all
     print(f"{comp.file} line {ins.line}: {strategy} tuned on {args.points} points × {b.trials} trials")
     print(f"best point: {_point(b)}")
     print(f"re-test on {r.trials} fresh trials (seed {args.seed} + {tuning.RETEST_SEED_OFFSET}):")

@@ -8,6 +8,7 @@ that can take the relation, then the modifier and constraint names
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 
 from runtime.cellmodel import CellModel, Side
 from tal.vocabulary import CONSTRAINTS, MODIFIERS, RELATIONS, REMOVES, STRATEGIES, VERBS
@@ -61,18 +62,19 @@ def _candidates(cell: CellModel, st, done: list[str]) -> list[tuple[str, str]]:
         return [(s.name + " ", side_meta(s)) for s in _assembly_sides(cell, st, done, spec)]
     # constraints and the modifier
     prev = done[-1]
-    if _OP.search(prev):
-        name = prev[: _OP.search(prev).start()] or (done[-2] if len(done) > 1 else "")
+    op = _OP.search(prev)
+    if op:
+        name = prev[: op.start()] or (done[-2] if len(done) > 1 else "")
         if name == "STRATEGY":
             return [(s + " ", "force-control strategy") for s in STRATEGIES]
         return []
     given = set(re.findall(r"([A-Z_][A-Z0-9_]*)\s*(?:\.[A-Z]{2}\.|=)", " ".join(done[5:])))
     out = []
     if n == 5:
-        mods = spec.modifiers if spec else tuple(MODIFIERS)
+        mods: Sequence[str] = spec.modifiers if spec else tuple(MODIFIERS)
         out += [(m + " ", MODIFIERS[m]) for m in mods]
-    names = spec.constraints if spec else tuple(CONSTRAINTS)
-    out += [(c + ".EQ. ", _constraint_meta(c)) for c in names if c not in given]
+    allowed: Sequence[str] = spec.constraints if spec else tuple(CONSTRAINTS)
+    out += [(c + ".EQ. ", _constraint_meta(c)) for c in allowed if c not in given]
     return out
 
 

@@ -19,7 +19,7 @@ _NUMBER = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 class TalLexer(RegexLexer):
     name = "TAL (task-level assembly)"
     aliases = ["tal-assembly"]
-    filenames = []      # *.tal is Uxntal's in Pygments; ask for this lexer by name
+    filenames: list[str] = []      # *.tal is Uxntal's in Pygments; ask for this lexer by name
     mimetypes = ["text/x-tal"]
     flags = 0
 

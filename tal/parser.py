@@ -52,9 +52,13 @@ class _ToAst(Transformer):
         self.reset(0)
 
     def reset(self, line0: int) -> None:
-        self.line0, self.collected, self.bad = line0, [], []
+        self.line0 = line0
+        self.collected: list[Header | Instruction] = []
+        self.bad: list[Diagnostic] = []
 
     def _span(self, tok: Token) -> Span:
+        assert tok.line is not None and tok.column is not None and tok.end_line is not None \
+            and tok.end_column is not None      # a parsed token has its position
         return Span(tok.line + self.line0, tok.column, tok.end_line + self.line0, tok.end_column)
 
     def _word(self, tok: Token) -> Word:
@@ -221,6 +225,12 @@ def looks_like_a_cell_model(text: str, diags: list[Diagnostic]) -> bool:
     return tables >= 1 and toml >= 0.8 * len(code)
 
 
+def _token_span(n: int, tok: Token) -> Span:
+    """The token's columns on line n (a token from the lexer always has its position)."""
+    assert tok.column is not None and tok.end_column is not None
+    return Span(n, tok.column, n, tok.end_column)
+
+
 def _tokens_before(line: str, column: int) -> list[Token]:
     try:
         return [t for t in lark_parser().lex(line[: column - 1]) if t.type not in ("_NL", "WS", "COMMENT")]
@@ -244,6 +254,7 @@ def _syntax_error(exc: UnexpectedInput, line: str, n: int) -> Diagnostic:
                               Span.point(n, col), "e.g. FORCETHR.EQ. 8.0")
         return Diagnostic(f"unexpected character {ch!r}", Span.point(n, col),
                           "TAL words are letters, digits and '_'; comments start with '#'")
+    assert isinstance(exc, (UnexpectedToken, UnexpectedEOF))   # UnexpectedCharacters returned above
     tok = exc.token
     span = Span(n, col, n, col + max(1, len(str(tok))))
     prev = _tokens_before(line, col)
@@ -256,7 +267,7 @@ def _syntax_error(exc: UnexpectedInput, line: str, n: int) -> Diagnostic:
         return Diagnostic("CELL must stand alone on the first line of the program", span)
     if words == 5 and tok.type in ("OP", "EQUALS") and _missing_relation(str(prev[3]), prev[3].type != "NAME"):
         # "VERB OBJ SIDE BLOCKS_SIDE4 FORCETHR.EQ. 8": a constraint name where the assembly side belongs
-        return _no_relation(str(prev[3]), Span(n, prev[3].column, n, prev[3].end_column))
+        return _no_relation(str(prev[3]), _token_span(n, prev[3]))
     if words < 5:
         what = POSITIONS[words]
         found = _describe(tok)
@@ -277,10 +288,10 @@ def _syntax_error(exc: UnexpectedInput, line: str, n: int) -> Diagnostic:
         return Diagnostic(f"a value must follow a constraint name and .EQ., found {_describe(tok)}", span,
                           "e.g. FORCETHR.EQ. 8.0")
     if prev and prev[-1].type == "NAME" and words >= 6 and prev[-2].type == "QUANTITY":
-        return _not_a_unit(prev[-1], Span(n, prev[-1].column, n, prev[-1].end_column))
+        return _not_a_unit(prev[-1], _token_span(n, prev[-1]))
     if prev and prev[-1].type == "NAME" and words >= 6 and tok.type in ("NAME", "MODIF", "OPERVERB", "RELTYPE"):
         return Diagnostic(f"'{_t(prev[-1])}' is followed by {_describe(tok)}: a constraint needs .EQ. and a value", 
-                          Span(n, prev[-1].column, n, prev[-1].end_column), "e.g. FORCETHR.EQ. 8.0; only one modifier is allowed")
+                          _token_span(n, prev[-1]), "e.g. FORCETHR.EQ. 8.0; only one modifier is allowed")
     return Diagnostic(f"unexpected {_describe(tok)}", span, f"an instruction reads: {EXAMPLE}")
 
 
@@ -293,13 +304,13 @@ def _incomplete(line: str, n: int, col: int) -> Diagnostic:
     if len(prev) == 4 and _missing_relation(str(prev[3]), prev[3].type != "NAME"):
         w = clip(str(prev[3]).upper())
         return Diagnostic(f"incomplete instruction: expected a relation (FIT, AGAINST, COPLANAR) before {w}, "
-                          f"or the assembly side after it", Span(n, prev[3].column, n, prev[3].end_column),
+                          f"or the assembly side after it", _token_span(n, prev[3]),
                           f"an instruction reads: {EXAMPLE}")
     if len(prev) < 5:
         return Diagnostic(f"incomplete instruction: {POSITIONS[len(prev)]} is missing here", Span.point(n, col),
                           f"an instruction reads: {EXAMPLE}")
     last = prev[-1]
-    span = Span(n, last.column, n, last.end_column)
+    span = _token_span(n, last)
     if len(prev) >= 2 and prev[-2].type == "QUANTITY":
         return _not_a_unit(last, span)
     if str(last).upper() in MODIFIERS:

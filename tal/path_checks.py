@@ -62,8 +62,7 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
         leaving = next((cell.sides[p.asm_side].obj for p in step.primitives
                         if type(p) is P.Mated and p.removed and p.asm_side in cell.sides), None)
         for prim in step.primitives:
-            kind = type(prim)
-            if kind is P.MoveFree:
+            if isinstance(prim, P.MoveFree):
                 T = _pose_matrix(prim.pose)
                 if last is not None and not hit_once:
                     hit = _segment(cell, world, last, T, tool, held, grasp, open_half, step, leaving)
@@ -76,23 +75,23 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
                             "straight path; the arm moves joint-interpolated)"))
                         hit_once = True
                 last, last_why = T, prim.why or "free"
-            elif kind is P.Grasp:
+            elif isinstance(prim, P.Grasp):
                 held = prim.obj
                 grasp = cell.objects[prim.obj].grasp.matrix()
-            elif kind is P.Flip:
+            elif isinstance(prim, P.Flip):
                 grasp = geometry.FLIP @ grasp if grasp is not None else None
                 last = None                      # the station's own steps are not checked
-            elif kind in (P.Pull, P.Insert) and last is not None:
-                d = np.asarray(getattr(prim, "direction", (0.0, 0.0, -1.0)), float)
-                dist = prim.distance_mm if kind is P.Pull else prim.depth_mm
-                if kind is P.Insert:
-                    d = -cell.side_in_base(prim.hole_side)[:3, 2]
+            elif isinstance(prim, (P.Pull, P.Insert)) and last is not None:
+                if isinstance(prim, P.Pull):
+                    d, dist = np.asarray(prim.direction, float), prim.distance_mm
+                else:
+                    d, dist = -cell.side_in_base(prim.hole_side)[:3, 2], prim.depth_mm
                 last = geometry.translate(*(d / (np.linalg.norm(d) or 1.0) * dist)) @ last
-            elif kind is P.Release:
+            elif isinstance(prim, P.Release):
                 if held is not None and last is not None and grasp is not None:
                     released = (held, last @ tool @ geometry.inverse(grasp))
                 held = None
-            elif kind is P.Mated:
+            elif isinstance(prim, P.Mated):
                 if prim.removed:
                     world.pop(prim.obj, None)
                 elif step.line in settled:

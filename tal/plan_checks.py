@@ -46,7 +46,7 @@ def _timing(step: P.Step, task: Task) -> list[Diagnostic]:
     for prim in step.primitives:
         if not isinstance(prim, _TIMED) or prim.speed_mm_s <= 0:
             continue
-        dist = prim.depth_mm if type(prim) is P.Insert else prim.distance_mm
+        dist = prim.depth_mm if isinstance(prim, P.Insert) else prim.distance_mm
         need = dist / prim.speed_mm_s
         if need > prim.timeout_s:
             out.append(Diagnostic(

@@ -118,15 +118,6 @@ class Mating:
 
     def spans(self) -> list[tuple[str, float, float]]:
         return phase_spans(self.t, self.phases)
-        dt = float(np.median(np.diff(self.t))) if n > 1 else 0.0
-        dt = dt if math.isfinite(dt) else 0.0
-        start = 0
-        for i in range(1, n + 1):
-            if i == n or self.phases[i] != self.phases[start]:
-                end = float(self.t[i]) if i < n else float(self.t[-1]) + dt
-                out.append((self.phases[start], float(self.t[start]), end))
-                start = i
-        return out
 
     def title(self) -> str:
         head = f"line {self.line}"
@@ -185,16 +176,17 @@ def all_matings(records: list[dict]) -> list[Mating]:
         cur.dwells = [(a - cur.t0, s, what) for a, s, what in cur.dwells]
         groups.append(cur)
 
-    def start(rec):
+    def start(rec: dict) -> Mating:
         nonlocal cur, cols
         close()
         cur = Mating(line=rec["line"], source=rec.get("source") or "")
         cols = {"t": [], "w": [], "d": [], "phase": [], "prim": []}
+        return cur
 
     for rec in records:
         ev, ln = rec["event"], rec["line"]
         if ev == "task" or cur is None or (ln != cur.line and ev != "result"):
-            start(rec)
+            cur = start(rec)
         if ev == "cycle":
             cols["t"].append(rec["t"])
             cols["w"].append(rec["wrench"][:6])
@@ -282,7 +274,7 @@ def trace_figure(ms: list[Mating]) -> Figure:
     if len(names) > MAX_PHASES:           # a legend stays readable: the rest share one colour
         names = names[:MAX_PHASES - 1] + [OTHER_PHASES]
     colours = {n: _phase_colour(n, spare) for n in names}
-    rows = [fig] if len(ms) == 1 else fig.subfigures(len(ms), 1)
+    rows = [fig] if len(ms) == 1 else list(fig.subfigures(len(ms), 1, squeeze=False)[:, 0])
     for m, row in zip(ms, rows):
         _draw_instruction(row, m, colours, stacked=len(ms) == 1)
     seen = [n for n in colours if n != "done"]
@@ -516,7 +508,8 @@ def plot_campaign(rows, path: str | Path, dpi: int = 110, cell_values: dict | No
         m = marginal(rows, var)
         values = [str(v) for v in sorted({v for s in m.values() for v, _ in s}, key=value_order)]
         pos = {v: i for i, v in enumerate(values)}
-        shown = [f"cell ({cell_values[var]:.3g})" if v == "cell" and var in (cell_values or {}) else v for v in values]
+        cell = cell_values or {}
+        shown = [f"cell ({cell[var]:.3g})" if v == "cell" and var in cell else v for v in values]
         for k, (strategy, series) in enumerate(sorted(m.items())):
             x = [pos[str(v)] + 0.08 * (k - (len(m) - 1) / 2) for v, _ in series]
             p = [100 * s["success_rate"] for _, s in series]

@@ -37,7 +37,7 @@ class TraceRead:
     """The good records of a trace, and what was left out of it."""
     records: list = field(default_factory=list)
     bad: int = 0                         # records skipped
-    first_bad: tuple | None = None       # (line number in the file, why)
+    first_bad: tuple[int, str] | None = None   # (line number in the file, why)
     truncated: str = ""                  # why reading stopped early ("" = read to the end)
 
     def skip(self, lineno: int, why: str) -> None:
@@ -47,7 +47,7 @@ class TraceRead:
 
     def warnings(self, name: str) -> list[str]:
         out = []
-        if self.bad:
+        if self.first_bad is not None:      # set with the first skip
             ln, why = self.first_bad
             out.append(f"{name}: skipped {self.bad} bad record{'s' if self.bad > 1 else ''} "
                        f"(the first on line {ln}: {why})")
@@ -179,7 +179,7 @@ def _parse(data: bytes, lineno: int, out: TraceRead) -> None:
 
 
 def _why_empty(out: TraceRead) -> str:
-    if out.bad == 0:
+    if out.first_bad is None:               # nothing skipped
         return out.truncated or "it is empty"
     ln, why = out.first_bad
     return (f"no line of it is a trace record (JSON with `t`, `line` and `event`); "

@@ -17,7 +17,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Iterator
+from typing import TYPE_CHECKING, Generator, Iterator, Sequence
 
 import numpy as np
 
@@ -31,6 +31,9 @@ from tal.path_checks import path_diagnostics
 from tal.planner import Planner, PlanningError, planning_diagnostic
 from tal.reach import poses_of, reach_diagnostics
 from tal.syntax import Constraint, Header, Instruction, Program, Word
+
+if TYPE_CHECKING:
+    from tal.checker import _State as CheckerState
 
 CHECKPOINT = 32
 
@@ -77,7 +80,8 @@ class ParsedLine:
     __slots__ = ("line", "text", "_base", "_moved")
 
     def __init__(self, line: int, text: str, base: tuple):
-        self.line, self.text, self._base, self._moved = line, text, base, None     # base: parsed as line 1
+        self.line, self.text, self._base = line, text, base     # base: parsed as line 1
+        self._moved: tuple | None = None
 
     def _get(self) -> tuple:
         if self._moved is None:
@@ -152,7 +156,7 @@ class LineResult:
 @dataclass
 class Snapshot:
     """The state before a line: the checker's assembly state and where the planner believes each part is."""
-    state: object
+    state: CheckerState
     poses: dict[str, np.ndarray]
     placed: set[str]
 
@@ -202,7 +206,7 @@ class Analysis:
         self.seam = 0                           # a run may end early only at an old state from here on
 
     # ---- one run ------------------------------------------------------
-    def run(self, parsed: list[ParsedLine], chunk: int = 25) -> Iterator[int]:
+    def run(self, parsed: list[ParsedLine], chunk: int = 25) -> Generator[int, None, None]:
         """Re-check the program `parsed`; yields every `chunk` lines (a caller may stop there: nothing is kept).
 
         Lines above the edit keep their results. Below it, where the old program's lines come again (moved by
@@ -324,7 +328,7 @@ class Analysis:
         return [Diagnostic(m, task.span or Span.point(task.line, 1), h, sev) for m, h, sev in hit]
 
     # ---- what it found --------------------------------------------------
-    def diagnostics(self, before: list[Diagnostic] = ()) -> list[Diagnostic]:
+    def diagnostics(self, before: Sequence[Diagnostic] = ()) -> list[Diagnostic]:
         """Everything `tal check` reports for this program, given the parse and header diagnostics `before`."""
         out = list(before)
         done = [r for r in self.results if r is not None]     # all of them after a run that finished

@@ -37,7 +37,7 @@ class Bench:
     def __init__(self):
         self.client = LanguageClient("tal-bench", "0")
         self.arrived: dict[str, asyncio.Event] = {}
-        self.last: dict[str, list] = {}
+        self.last: dict[str, Sequence[T.Diagnostic]] = {}
 
         @self.client.feature(T.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
         def _published(params: T.PublishDiagnosticsParams):
@@ -98,8 +98,8 @@ async def _edits(b: Bench, uri: str, line: int, col: int, repeat: int, version: 
 
 async def run(n: int, repeat: int) -> dict:
     out: dict = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory() as tmp_dir:
+        tmp = Path(tmp_dir)
         (tmp / "cells").mkdir()
         shutil.copy(ROOT / "programs" / "cells" / "thesis.toml", tmp / "cells" / "thesis.toml")
         demo = tmp / "demo.tal"

@@ -22,6 +22,7 @@ def _table_pattern(*keys: str) -> re.Pattern:
 
 def definition_line(text: str, cell: CellModel, name: str) -> int | None:
     """The 1-based line of the TOML table that defines object or side `name`, or of its first mention."""
+    keys: tuple[str, ...]
     if name in cell.objects:
         keys = ("objects", name)
     elif name in cell.sides:

@@ -78,6 +78,7 @@ class TalLanguageServer(LanguageServer):
     def cell(self, path: str) -> CellModel | CellModelError:
         """The cell model at path, from its open buffer if the editor has one; loaded again only when it changed."""
         buffer = self._open_buffer(path)
+        sig: tuple
         try:
             sig = ("buffer", buffer) if buffer is not None else ("disk", os.stat(path).st_mtime_ns, os.stat(path).st_size)
         except OSError:
@@ -117,11 +118,11 @@ class TalLanguageServer(LanguageServer):
         cell_path, before = header_diagnostics(parsed, file)
         before = [d for p in parsed for d in p.syntax] + before
         cell = self.cell(cell_path) if cell_path else None
-        if isinstance(cell, CellModelError):
+        if cell_path and isinstance(cell, CellModelError):         # (a cell only when there is a path)
             before.append(self._cell_error_diagnostic(cell, parsed))
             self.publish_cell_model(cell_path, cell)
             doc.analysis, cell = None, None
-        elif cell is not None:
+        elif cell_path and isinstance(cell, CellModel):
             self.publish_cell_model(cell_path, None)
             # a new cell model is checked from scratch (doc.pending); completions go on from the last analysis
             analysis = next((a for a in (doc.analysis, doc.pending) if a is not None and a.cell is cell), None)
@@ -153,7 +154,7 @@ class TalLanguageServer(LanguageServer):
             return Diagnostic(f"cell model {exc.path}: {exc.message}", span, "CELL paths are relative to the program's folder")
         return Diagnostic(f"the cell model has an error: {exc}", span)
 
-    def publish_cell_model(self, path: str, exc: CellModelError | None):
+    def publish_cell_model(self, path: str, exc: CellModelError | None) -> None:
         """Diagnostics on the cell model's own file (an open TOML shows them where the error is)."""
         uri = from_fs_path(os.path.abspath(path))
         if uri not in self.workspace.text_documents and exc is None:

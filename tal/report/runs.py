@@ -81,14 +81,6 @@ class Instruction:
         """(phase, t_start, t_end) of each run of one phase, in cell time (as tal plot shades them)."""
         from tal.plots import phase_spans
         return phase_spans(self.t, self.phases)
-        dt = float(np.median(np.diff(self.t))) if n > 1 else 0.0
-        start = 0
-        for i in range(1, n + 1):
-            if i == n or self.phases[i] != self.phases[start]:
-                end = float(self.t[i]) if i < n else float(self.t[-1]) + dt
-                out.append((self.phases[start], float(self.t[start]), end))
-                start = i
-        return out
 
 
 @dataclass
@@ -146,11 +138,12 @@ def read_run(path: str | Path) -> Run:
             cur.phases, cur.prims = cols["phase"], cols["prim"]
         out.append(cur)
 
-    def start(line, rec):
+    def start(line: int, rec: dict) -> Instruction:
         nonlocal cur, cols
         close()
         cur = Instruction(line=line, source=str(rec.get("source") or ""), t_start=float(rec["t"]))
         cols = {"t": [], "w": [], "d": [], "phase": [], "prim": []}
+        return cur
 
     for rec in records:
         ev, t = rec["event"], float(rec["t"])
@@ -162,7 +155,7 @@ def read_run(path: str | Path) -> Run:
             skipped += 1
             continue
         if ev == "task" or cur is None or (ln != cur.line and ev != "result"):
-            start(ln, rec)
+            cur = start(ln, rec)
         cur.t_end = t
         if ev == "cycle":
             w = rec.get("wrench")
