@@ -34,10 +34,12 @@ class MatingFrames:
         """{B} in {S}: fixed under the fixture, the inverse flange pose at the flange."""
         return G.inverse(flange_in_base) if self.sensor_on_flange else self._T_S_B_inv
 
-    def sensor_to_hole(self, w: np.ndarray, flange_in_base: np.ndarray) -> np.ndarray:
+    def sensor_to_hole(self, w: np.ndarray, flange_in_base: np.ndarray | None) -> np.ndarray:
         """A reading in {S} as the wrench the peg exerts on the hole's part, in {H}
-        (pressing down reads Fz < 0 at either mount)."""
+        (pressing down reads Fz < 0 at either mount; `flange_in_base` only for a flange sensor)."""
         if self.sensor_on_flange:
+            if flange_in_base is None:
+                raise ValueError("the sensor is at the flange: its reading needs the flange's pose")
             r = flange_in_base[:3, :3].T @ self.T_H_B[:3, :3]     # {H} in {S}, now
             return -np.concatenate([w[:3] @ r, w[3:] @ r]) + 0.0
         r = self._R_H_S

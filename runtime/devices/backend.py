@@ -319,6 +319,7 @@ class SerialBackend:
         if not (self._fresh and self._reading is not None):
             self._read(False)
         self._fresh = False
+        assert self._reading is not None        # _read sets it, or raises
         return self._reading.copy(), self._reading_cf_z
 
     def reset_bias(self) -> None:
@@ -371,6 +372,7 @@ class SerialBackend:
             time.sleep(wait)
         self._read(any(delta))
         self.cycles += 1
+        assert self._reading is not None        # _read sets it, or raises
         self.limits.check(self._about_origin(self._reading, self._reading_cf_z), "in guarded motion")
 
     def verify_position(self) -> None:

@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 
 from runtime import geometry as G
+from runtime.cellmodel import Obj
 from runtime.geometry import Frame
 from runtime.robots.base import Robot
 from runtime.sim import gripper as gripper_mod
@@ -75,7 +76,7 @@ class SimError(RuntimeError):
 @dataclass
 class SimObject:
     name: str
-    obj: object                  # runtime.cellmodel.Obj
+    obj: Obj
     body: int                    # MuJoCo body id (-1 for static objects)
     geoms: list[int]
     movable: bool
@@ -106,7 +107,7 @@ def frame_from_matrix(t: np.ndarray) -> Frame:
         yaw = math.degrees(math.atan2(r[1, 0], r[0, 0]))
     else:                        # gimbal lock: put it all in yaw
         roll, yaw = 0.0, math.degrees(math.atan2(-r[0, 1], r[1, 1]))
-    return Frame(tuple(float(v) for v in t[:3, 3]), (roll, pitch, yaw))
+    return Frame((float(t[0, 3]), float(t[1, 3]), float(t[2, 3])), (roll, pitch, yaw))
 
 
 
@@ -449,7 +450,7 @@ class SimCell:
             return np.zeros(3)
         ws = [(self.cell.objects[n].mass_kg, self.cell.object_in_base(n)[:3, 3] * MM) for n in self._sensor_parts]
         total = sum(w for w, _ in ws)
-        return sum(w * p for w, p in ws) / total
+        return sum((w * p for w, p in ws), np.zeros(3)) / total
 
     # ------------------------------------------------------------- state
     def reset(self, seed: int | None = None) -> None:

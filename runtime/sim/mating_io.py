@@ -28,11 +28,7 @@ from runtime import geometry as G
 from runtime.mating_frames import MatingFrames
 from runtime.robots.base import Unreachable
 
-try:                                  # the control engineer's error type, if present
-    from runtime.control.io import StaleSensorError
-except ImportError:                   # pragma: no cover - io.py is part of the project
-    class StaleSensorError(RuntimeError):
-        pass
+from runtime.control.io import StaleSensorError
 
 
 def _rz(t: float) -> np.ndarray:
@@ -57,8 +53,9 @@ class SimMatingIO(MatingFrames):
         self._init_frames(cell, self.peg_side, hole_side)
         self.cycle_s = float(cycle_s) if cycle_s else 1.0 / sim.sensor.rate_hz
         self.step_quantised = step_quantised
-        self._fk_cache = (None, None)
-        self._flange_cache = (None, None)
+        self.realised: dict = {}      # the placement error a bench trial really starts from (runtime.bench)
+        self._fk_cache: tuple[object, np.ndarray | None] = (None, None)       # (sim time and step, pose)
+        self._flange_cache: tuple[object, np.ndarray | None] = (None, None)
         self.retarget()
 
     # ------------------------------------------------------------ state
@@ -66,17 +63,21 @@ class SimMatingIO(MatingFrames):
         """The peg frame {P} in {H} (4×4 mm) by FK of these (default: encoder) joints."""
         if joints_deg is None:
             key = (self.sim.time, self.sim.step_count)
-            if self._fk_cache[0] != key:
-                self._fk_cache = (key, self.tip_in_hole(self.sim.arm_joints_deg()))
-            return self._fk_cache[1]
+            seen, pose = self._fk_cache
+            if seen != key or pose is None:
+                pose = self.tip_in_hole(self.sim.arm_joints_deg())
+                self._fk_cache = (key, pose)
+            return pose
         return self._B_H @ self.sim.robot.forward(joints_deg) @ self.T_P_W
 
     def _flange_now(self) -> np.ndarray:
         """The flange in {B} by FK of the encoders (where a flange sensor's frame is)."""
         key = (self.sim.time, self.sim.step_count)
-        if self._flange_cache[0] != key:
-            self._flange_cache = (key, self.T_H_B @ self.tip_in_hole() @ self._W_P)
-        return self._flange_cache[1]
+        seen, pose = self._flange_cache
+        if seen != key or pose is None:
+            pose = self.T_H_B @ self.tip_in_hole() @ self._W_P
+            self._flange_cache = (key, pose)
+        return pose
 
     def retarget(self) -> None:
         """Take the target from where the encoders say the tip is now."""
