@@ -11,9 +11,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from runtime.cellmodel import CellModel
+    from runtime.control.io import MatingIO
+    from runtime.plan import Primitive
 
 
 class CellError(RuntimeError):
@@ -31,7 +37,7 @@ class SafetyStop(CellError):
         self.detail = detail
 
 
-def finite_positive(what: str, value) -> float:
+def finite_positive(what: str, value: Any) -> float:   # anything: a non-number is a CellError
     """A safety quantity as a float, or CellError: a NaN or an infinity would switch its check off
     (every comparison with NaN is false), so nothing runs with one."""
     try:
@@ -54,14 +60,14 @@ class Limits:
     torque_nm: float
 
     @classmethod
-    def of(cls, model, force_range_n: float, torque_range_nm: float) -> "Limits":
+    def of(cls, model: CellModel, force_range_n: float, torque_range_nm: float) -> "Limits":
         d = model.defaults
         return cls(min(finite_positive("the cell model's force_limit", d.force_limit_n),
                        finite_positive("the sensor's force range", force_range_n)),
                    min(finite_positive("the cell model's torque_limit", d.torque_limit_nm),
                        finite_positive("the sensor's torque range", torque_range_nm)))
 
-    def check(self, wrench, during: str, force_n: float | None = None, force_kind: str = "force_limit") -> None:
+    def check(self, wrench: ArrayLike, during: str, force_n: float | None = None, force_kind: str = "force_limit") -> None:
         """SafetyStop when the reading is beyond a limit (or not a number). `force_n`: a lower
         force bound of this motion (free motion: the collision threshold)."""
         w = np.asarray(wrench, dtype=float)
@@ -82,7 +88,7 @@ class CellBackend(Protocol):
 
     def time_s(self) -> float: ...
 
-    def unsupported(self, prim) -> str | None:
+    def unsupported(self, prim: Primitive) -> str | None:
         """Why this primitive cannot be executed on this cell yet, or None."""
 
     def request(self, obj: str) -> np.ndarray:
@@ -117,7 +123,7 @@ class CellBackend(Protocol):
     def carry_away(self, obj: str) -> None:
         """A removed part, put down on the conveyor, is carried off (the real conveyor does it)."""
 
-    def mating_io(self, peg_side: str, hole_side: str):
+    def mating_io(self, peg_side: str, hole_side: str) -> MatingIO:
         """The runtime.control.io.MatingIO for force-controlled insertion at this hole."""
 
     def snapshot(self) -> dict:

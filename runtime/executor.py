@@ -24,8 +24,10 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from runtime import geometry, plan as P
 from runtime.robots.pose import rotvec_from_matrix, rotvec_to_matrix
@@ -33,6 +35,10 @@ from runtime.cell import CellBackend, CellError, Limits, SafetyStop
 from runtime.interrupts import Terminated
 from runtime.recovery import RecoveryReport, Waypoint
 from runtime.trace import Trace
+
+if TYPE_CHECKING:
+    from runtime.cellmodel import CellModel
+    from runtime.control.result import CycleSample
 
 ASMFREE, ASMBUSY, OBJFAIL, MATFAIL = "ASMFREE", "ASMBUSY", "OBJFAIL", "MATFAIL"
 DEFAULT_STRATEGY = "admittance"
@@ -80,7 +86,7 @@ class RunResult:
 _MOTIONS = (P.MoveFree, P.MoveGuarded, P.Press, P.Pull, P.Insert, P.Twist, P.Screw)
 
 
-def not_finite(prim) -> str | None:
+def not_finite(prim: P.Primitive) -> str | None:
     """Why a primitive cannot run: a number of it (a speed, force, limit, time, pose) that is not
     finite. Every comparison with NaN is false, so one would switch a safety check off."""
     for f in dataclasses.fields(prim):
@@ -108,8 +114,8 @@ def between(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarray:
 
 
 class Executor:
-    def __init__(self, model, cell: CellBackend, trace: Trace | None = None, strategy: str | None = None,
-                 on_cycle=None):
+    def __init__(self, model: CellModel, cell: CellBackend, trace: Trace | None = None, strategy: str | None = None,
+                 on_cycle: Callable[[dict], None] | None = None):
         """model: the runtime.cellmodel.CellModel the plan was made for; cell: the backend."""
         self.model = model
         self.cell = cell
@@ -138,7 +144,7 @@ class Executor:
         return out
 
     # ------------------------------------------------------------ running
-    def run(self, plan: P.Plan, on_result=None) -> RunResult:
+    def run(self, plan: P.Plan, on_result: Callable[[StepResult], None] | None = None) -> RunResult:
         t0, w0 = self.cell.time_s(), time.perf_counter()
         results, not_run = [], []
         failed = False
@@ -161,7 +167,8 @@ class Executor:
         self._event("task", robstate=ASMBUSY, source=step.source)
         self._peaks = [0.0, 0.0]
         self._route, self._held, self._closed_empty, self._requested = [], None, False, set()
-        self._pressed = None         # a hold press not yet unloaded: (direction, distance, speed)
+        # a hold press not yet unloaded: (direction, distance, speed)
+        self._pressed: tuple[tuple[float, float, float], float, float] | None = None
         try:
             why = next((w for w in map(not_finite, step.primitives) if w), None)
             if why:                      # before anything of the task moves
@@ -190,7 +197,7 @@ class Executor:
         self._finish(r, t0, w0)
         return r
 
-    def _finish(self, r: StepResult, t0: float, w0: float):
+    def _finish(self, r: StepResult, t0: float, w0: float) -> None:
         self._prim = ""
         r.time_s = self.cell.time_s() - t0
         r.wall_s = time.perf_counter() - w0
@@ -198,7 +205,7 @@ class Executor:
         r.peak_torque_nm = max(r.peak_torque_nm, self._peaks[1])
         self._event("result", **{k: v for k, v in r.to_dict().items() if k not in ("line",)})
 
-    def _hold(self):
+    def _hold(self) -> None:
         """Stop where we are: the current target, one cycle (best effort)."""
         try:
             self.cell.servo_flange(self.cell.flange())
@@ -249,7 +256,7 @@ class Executor:
         self._prim = ""
         return rep
 
-    def _relieve(self, route: list[Waypoint], held, rep: RecoveryReport):
+    def _relieve(self, route: list[Waypoint], held: tuple | None, rep: RecoveryReport) -> tuple | None:
         """Retrace the task's contact motions; a part that will not come along is let go where it
         is stuck, and the arm backs off without it. Returns what is still held."""
         relieved = False
@@ -317,7 +324,7 @@ class Executor:
             self._cycle("recover", w, depth=io.depth_mm())
             first = self._load_not_growing(w, first)
 
-    def _load_not_growing(self, w, first):
+    def _load_not_growing(self, w: np.ndarray, first: tuple[float, float] | None) -> tuple[float, float]:
         """The load may be beyond a limit as a recovery starts (that may be why the task stopped);
         it must not grow. Returns the bound to hold the next cycles to."""
         f, m = float(np.linalg.norm(w[:3])), float(np.linalg.norm(w[3:]))
@@ -351,7 +358,8 @@ class Executor:
             first = self._load_not_growing(w, first)
 
     # ------------------------------------------------------------ primitives
-    def _do(self, prim, r: StepResult, nxt):
+    # prim: Any, as `kind is P.X` below does not narrow it for mypy (a dispatch table will type each handler)
+    def _do(self, prim: Any, r: StepResult, nxt: P.Primitive | None) -> None:
         kind = type(prim)
         if kind in _MOTIONS:
             self._route.append(Waypoint(self.cell.flange(), kind is not P.MoveFree,
@@ -419,7 +427,7 @@ class Executor:
         else:
             raise _TaskFailed(MATFAIL, "unsupported", f"{prim.KIND} is not executable on the {self.cell.name} backend yet")
 
-    def _unload(self, direction, distance_mm: float, speed_mm_s: float) -> None:
+    def _unload(self, direction: tuple[float, float, float], distance_mm: float, speed_mm_s: float) -> None:
         """Back a hold press off before the jaws open: the arm is bent by the press, and a hand let
         go springs on by its travel (the fingertips, 0.5 mm above the block around a sheet, struck
         it). Straight back along the press until the force is off (a fifth of the contact force)."""
@@ -450,7 +458,8 @@ class Executor:
             t = self.grants[prim.grant] @ geometry.inverse(self.model.object_in_base(prim.grant)) @ t
         return t
 
-    def _guarded(self, direction, distance_mm, speed_mm_s, stop_force, timeout, phase) -> bool:
+    def _guarded(self, direction: tuple[float, float, float], distance_mm: float, speed_mm_s: float,
+                 stop_force: float, timeout: float | None, phase: str) -> bool:
         """Straight motion until |F| ≥ stop_force (True) or the distance is done (False)."""
         cell = self.cell
         d = np.asarray(direction, dtype=float)
@@ -480,7 +489,7 @@ class Executor:
                 raise _TaskFailed(MATFAIL, "timeout", f"TOUT: {phase} did not finish in {timeout or 0:g} s")
         return False
 
-    def _insert(self, prim: P.Insert, r: StepResult):
+    def _insert(self, prim: P.Insert, r: StepResult) -> None:
         from runtime.control import DEFAULT_STRATEGY, get_strategy   # not needed to compile or check a program
         from runtime.control.strategy_params import THRESHOLDS, configured
         name = prim.strategy if prim.strategy not in ("", "auto") else self.default_strategy
@@ -496,7 +505,7 @@ class Executor:
         self._event("insert", strategy=name, depth_mm=prim.depth_mm, thresholds=thresholds,
                     **({"strategy_params": table} if table else {}))
 
-        def hook(sample):
+        def hook(sample: CycleSample) -> None:
             w = getattr(sample, "wrench", None)
             if w is not None:
                 self._cycle(getattr(sample, "phase", "insert"), w, depth=getattr(sample, "depth_mm", None))
@@ -515,7 +524,8 @@ class Executor:
         r.depth_mm = res.depth_mm
         r.peak_force_n = max(r.peak_force_n, res.peak_force_n)
         r.peak_torque_nm = max(r.peak_torque_nm, res.peak_torque_nm)
-        r.corrections = res.corrections.as_dict() if hasattr(res.corrections, "as_dict") else dict(res.corrections)
+        corrections: Any = res.corrections      # a strategy's Corrections, or a mapping from a strategy of its own
+        r.corrections = corrections.as_dict() if hasattr(corrections, "as_dict") else dict(corrections)
         if self.cell.time_s() - t0 > prim.timeout_s + 1e-9 and res.ok:
             raise _TaskFailed(MATFAIL, "timeout", f"TOUT: the insertion took longer than {prim.timeout_s:g} s")
         if not res.ok:
@@ -523,11 +533,11 @@ class Executor:
                               + (f" ({res.detail})" if getattr(res, "detail", "") else ""))
 
     # ------------------------------------------------------------ bookkeeping
-    def _peak(self, f: float, m: float):
+    def _peak(self, f: float, m: float) -> None:
         self._peaks[0] = max(self._peaks[0], f)
         self._peaks[1] = max(self._peaks[1], m)
 
-    def _cycle(self, phase: str, w, depth=None, **extra):
+    def _cycle(self, phase: str, w: ArrayLike, depth: float | None = None, **extra: Any) -> None:
         snap = self.cell.snapshot()
         rec = dict(t=self.cell.time_s(), line=self._line, prim=self._prim, event="cycle", phase=phase,
                    wrench=list(np.asarray(w, dtype=float)), depth_mm=depth, **snap, **extra)
@@ -535,5 +545,5 @@ class Executor:
         if self.on_cycle:
             self.on_cycle(rec)
 
-    def _event(self, event: str, **kw):
+    def _event(self, event: str, **kw: Any) -> None:
         self.trace.write(t=self.cell.time_s(), line=self._line, prim=self._prim, event=event, **kw)
