@@ -112,7 +112,7 @@ class Checker:
 
         obj = cell.objects.get(ins.obj.text)
         if obj is None:
-            hint = did_you_mean(ins.obj.text, cell.objects)
+            hint: str | None = did_you_mean(ins.obj.text, cell.objects)
             if hint is None and ins.obj.text in cell.sides:
                 hint = f"{ins.obj.text} is a side of {cell.sides[ins.obj.text].obj}; the object comes first"
             self.error(f"unknown object {ins.obj.text}", ins.obj.span, hint or "objects: " + ", ".join(cell.objects))
@@ -162,11 +162,11 @@ class Checker:
                                                         {c.name.text: c.span for c in ins.constraints}))
         ok = not any(d.severity == "error" for d in self.diags[before:]) and bool(spec and obj and side and asm)
         sensed = asm is not None and self._felt(asm.obj)
-        deps = self._depends_on(obj.name, asm) if ok else ()     # the assembly before this task
+        deps = self._depends_on(obj.name, asm) if ok and obj and asm else ()     # the assembly before this task
         if spec and obj:
             # a rejected instruction is judged against the assembly but changes nothing in it
             ok = self._state(ins, spec, verb, obj.name, asm, modifier, commit=ok) and ok
-        if not ok:
+        if not ok or not (spec and obj and side and asm):       # (ok implies them all)
             return None
         return Task(verb, obj.name, side.name, relation, asm.name, modifier, params, ins.line,
                     _source(self.lines, ins), ins.span, ins.asm_side.span,
@@ -258,7 +258,7 @@ class Checker:
         for name in list(params):
             b = bounds.CONSTRAINTS.get(name)
             why = bounds.violation(b, params[name], env) if b else None
-            if why is not None:
+            if b is not None and why is not None:
                 val = seen[name].value
                 unit = f" {b.unit}" if b.unit else ""
                 shown = f"{params[name]:g}{unit}"

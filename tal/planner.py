@@ -113,7 +113,7 @@ class _Ctx:
     def axis_out(self) -> tuple[float, float, float]:
         """Unit vector out of the assembly side, in {B}."""
         z = self.target_in_base()[:3, 2]
-        return tuple(float(v) for v in z)
+        return float(z[0]), float(z[1]), float(z[2])
 
     def axis_in(self):
         return tuple(-v for v in self.axis_out())

@@ -245,7 +245,7 @@ class Repl:
         from tal.lexer import TalLexer
 
         history = FileHistory(history_file) if history_file else InMemoryHistory()
-        prompt = PromptSession(history=history, completer=_toolkit_completer(self.session),
+        prompt: PromptSession[str] = PromptSession(history=history, completer=_toolkit_completer(self.session),
                                complete_while_typing=True, lexer=PygmentsLexer(TalLexer))
         s = self.session
         self.say(f"tal repl: cell {s.cell.name} ({s.cell.path}) on the {s.backend.name} backend"

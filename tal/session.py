@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Callable
 
 from runtime import plan as P
-from runtime.cell import CellError
+from runtime.cell import CellBackend, CellError
 from runtime.cellmodel import CellModel
 from runtime.executor import ASMFREE, MATFAIL, Executor, StepResult
 from runtime.sourcefile import SourceFileError, read_source, source_lines
@@ -102,7 +102,7 @@ class SessionError(Exception):
 
 
 class Session:
-    def __init__(self, cell: CellModel, make_backend: Callable[[CellModel], object], strategy: str | None = None,
+    def __init__(self, cell: CellModel, make_backend: Callable[[CellModel], CellBackend], strategy: str | None = None,
                  trace_path: str | None = None):
         self.cell = cell
         self.make_backend = make_backend
@@ -111,16 +111,22 @@ class Session:
         if trace_path:
             self._refuse_an_input(trace_path, "--trace")
         self.trace = Trace(trace_path)
-        self.backend = None
+        self._backend: CellBackend | None = None
         self._fresh()
+
+    @property
+    def backend(self) -> CellBackend:
+        if self._backend is None:
+            raise SessionError("the session is closed: it has no backend")
+        return self._backend
 
     # ------------------------------------------------------------ life cycle
     def _fresh(self):
         """A new backend, checker and planner: the cell as its model describes it."""
-        if self.backend is not None:
-            self.backend.close()
-            self.backend = None
-        self.backend = self.make_backend(self.cell)
+        if self._backend is not None:
+            self._backend.close()
+            self._backend = None
+        self._backend = self.make_backend(self.cell)
         self.executor = Executor(self.cell, self.backend, self.trace, strategy=self.strategy)
         self.lines: list[str] = []          # every instruction typed; the checker reads sources here
         self.checker = Checker(self.cell, self.lines)
@@ -132,9 +138,9 @@ class Session:
         self._fresh()
 
     def close(self):
-        if self.backend is not None:
-            self.backend.close()
-            self.backend = None
+        if self._backend is not None:
+            self._backend.close()
+            self._backend = None
         self.trace.close()
 
     def set_trace(self, path: str | None):
@@ -216,6 +222,7 @@ class Session:
         try:
             out, task = self._prepare(text, line)
             if task is not None:
+                assert out.step is not None and out.verb_span is not None    # _prepare set them with the task
                 blocked = self.executor.preflight(P.Plan(self.cell.name, self.cell.path, (out.step,)))
                 out.diagnostics = [Diagnostic(why, out.verb_span) for _, why in blocked]
         finally:
@@ -240,6 +247,7 @@ class Session:
                 else:
                     self.lines.pop()            # a blank line or a comment: not an instruction
                 return out
+            assert out.step is not None and out.verb_span is not None        # _prepare set them with the task
             blocked = self.executor.preflight(P.Plan(self.cell.name, self.cell.path, (out.step,)))
             if blocked:
                 out.diagnostics = [Diagnostic(why, out.verb_span,
@@ -348,7 +356,7 @@ class Session:
         """Hand pose, joints, motor steps and the current wrench (what the cell reports now)."""
         snap = self.backend.snapshot()
         try:
-            wrench = [float(v) for v in self.backend.wrench()]
+            wrench: list[float] | None = [float(v) for v in self.backend.wrench()]
             wrench_error = ""
         except CellError as exc:
             wrench, wrench_error = None, str(exc)
@@ -381,7 +389,7 @@ class Session:
         """Every object and its sides, with their state in the session's assembly."""
         st = self.checker.state
         rows = []
-        mated = {}      # object -> (its side, the assembly side) of the task that put it there
+        mated: dict[str, tuple[str | None, str]] = {}   # object -> (its side, the assembly side) of the task that put it there
         for a in self.accepted:
             if a.task.verb in ("RMV_LOC_PIN", "RMV_TEMP_SUP"):
                 mated.pop(a.task.obj, None)
