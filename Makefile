@@ -52,6 +52,6 @@ pictures: $(STAMP) system-deps
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache
 
-# mypy on the modules [tool.mypy] in pyproject.toml names
+# mypy on runtime/ and tal/ ([tool.mypy] in pyproject.toml); `make test` runs it too (tests/test_typecheck.py)
 typecheck: $(STAMP)
 	$(PY) -m mypy
