@@ -27,8 +27,10 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from runtime import geometry, plan as P
 from runtime.robots.pose import rotvec_from_matrix, rotvec_to_matrix
@@ -36,6 +38,10 @@ from runtime.cell import CellBackend, CellError, Limits, SafetyStop
 from runtime.interrupts import Terminated
 from runtime.recovery import RecoveryReport, Waypoint
 from runtime.trace import Trace
+
+if TYPE_CHECKING:
+    from runtime.cellmodel import CellModel
+    from runtime.control.result import CycleSample
 
 ASMFREE, ASMBUSY, OBJFAIL, MATFAIL = "ASMFREE", "ASMBUSY", "OBJFAIL", "MATFAIL"
 DEFAULT_STRATEGY = "admittance"
@@ -83,7 +89,7 @@ class RunResult:
 _MOTIONS = (P.MoveFree, P.MoveGuarded, P.Press, P.Pull, P.Insert, P.Twist, P.Screw)
 
 
-def not_finite(prim) -> str | None:
+def not_finite(prim: P.Primitive) -> str | None:
     """Why a primitive cannot run: a number of it (a speed, force, limit, time, pose) that is not
     finite. Every comparison with NaN is false, so one would switch a safety check off."""
     for f in dataclasses.fields(prim):
@@ -120,8 +126,8 @@ def between(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarray:
 
 
 class Executor:
-    def __init__(self, model, cell: CellBackend, trace: Trace | None = None, strategy: str | None = None,
-                 on_cycle=None):
+    def __init__(self, model: CellModel, cell: CellBackend, trace: Trace | None = None, strategy: str | None = None,
+                 on_cycle: Callable[[dict], None] | None = None):
         """model: the runtime.cellmodel.CellModel the plan was made for; cell: the backend."""
         self.model = model
         self.cell = cell
@@ -158,7 +164,7 @@ class Executor:
             raise PlanRefused(self.cell.name, blocked)
 
     # ------------------------------------------------------------ running
-    def run(self, plan: P.Plan, on_result=None) -> RunResult:
+    def run(self, plan: P.Plan, on_result: Callable[[StepResult], None] | None = None) -> RunResult:
         """Every step in order, a failed one ending the run; PlanRefused before anything moves
         when the cell cannot execute a step."""
         self.refuse_unexecutable(plan)
@@ -184,7 +190,8 @@ class Executor:
         self._event("task", robstate=ASMBUSY, source=step.source)
         self._peaks = [0.0, 0.0]
         self._route, self._held, self._closed_empty, self._requested = [], None, False, set()
-        self._pressed = None         # a hold press not yet unloaded: (direction, distance, speed)
+        # a hold press not yet unloaded: (direction, distance, speed)
+        self._pressed: tuple[tuple[float, float, float], float, float] | None = None
         try:
             why = next((w for w in map(not_finite, step.primitives) if w), None)
             if why:                      # before anything of the task moves
@@ -216,7 +223,7 @@ class Executor:
         self._finish(r, t0, w0)
         return r
 
-    def _finish(self, r: StepResult, t0: float, w0: float):
+    def _finish(self, r: StepResult, t0: float, w0: float) -> None:
         self._prim = ""
         r.time_s = self.cell.time_s() - t0
         r.wall_s = time.perf_counter() - w0
@@ -224,7 +231,7 @@ class Executor:
         r.peak_torque_nm = max(r.peak_torque_nm, self._peaks[1])
         self._event("result", **{k: v for k, v in r.to_dict().items() if k not in ("line",)})
 
-    def _hold(self):
+    def _hold(self) -> None:
         """Stop where we are: the current target, one cycle (best effort)."""
         try:
             self.cell.servo_flange(self.cell.flange())
@@ -275,7 +282,7 @@ class Executor:
         self._prim = ""
         return rep
 
-    def _relieve(self, route: list[Waypoint], held, rep: RecoveryReport):
+    def _relieve(self, route: list[Waypoint], held: tuple | None, rep: RecoveryReport) -> tuple | None:
         """Retrace the task's contact motions; a part that will not come along is let go where it
         is stuck, and the arm backs off without it. Returns what is still held."""
         relieved = False
@@ -343,7 +350,7 @@ class Executor:
             self._cycle("recover", w, depth=io.depth_mm())
             first = self._load_not_growing(w, first)
 
-    def _load_not_growing(self, w, first):
+    def _load_not_growing(self, w: np.ndarray, first: tuple[float, float] | None) -> tuple[float, float]:
         """The load may be beyond a limit as a recovery starts (that may be why the task stopped);
         it must not grow. Returns the bound to hold the next cycles to."""
         f, m = float(np.linalg.norm(w[:3])), float(np.linalg.norm(w[3:]))
@@ -377,7 +384,7 @@ class Executor:
             first = self._load_not_growing(w, first)
 
     # ------------------------------------------------------------ primitives
-    def execute(self, prim, r: StepResult, nxt=None) -> None:
+    def execute(self, prim: P.Primitive, r: StepResult, nxt: P.Primitive | None = None) -> None:
         """Execute one primitive of the current task (`nxt`: the one after it, or None), through
         the table of handlers by primitive class (_HANDLERS, below the class)."""
         kind = type(prim)
@@ -392,20 +399,20 @@ class Executor:
             raise _TaskFailed(MATFAIL, "unsupported", f"{prim.KIND} is not executable on the {self.cell.name} backend yet")
         handler(self, prim, r, nxt)
 
-    def _request(self, prim: P.Request, r: StepResult, nxt) -> None:
+    def _request(self, prim: P.Request, r: StepResult, nxt: P.Primitive | None) -> None:
         self.grants[prim.obj] = np.asarray(self.cell.request(prim.obj), dtype=float)
         self._requested.add(prim.obj)
         # a moving belt's GNT also carries the part's velocity and the timestamp (runtime/conveyor.py)
         info = getattr(self.cell, "grant_info", None)
         self._event("grant", obj=prim.obj, pose=P.pose_of(self.grants[prim.obj]), **(info(prim.obj) if info else {}))
 
-    def _move_free(self, prim: P.MoveFree, r: StepResult, nxt) -> None:
+    def _move_free(self, prim: P.MoveFree, r: StepResult, nxt: P.Primitive | None) -> None:
         target = self._granted(prim)
         self._event("move", why=prim.why, target=P.pose_of(target))
         # free motion expects no contact: anything above the contact force is a collision
         self.cell.move_flange(target, prim.speed_mm_s, self._free_limit())
 
-    def _grasp(self, prim: P.Grasp, r: StepResult, nxt) -> None:
+    def _grasp(self, prim: P.Grasp, r: StepResult, nxt: P.Primitive | None) -> None:
         if not self.cell.grasp(prim.obj):
             self._closed_empty = True
             raise _TaskFailed(OBJFAIL, "objfail", f"the gripper closed without {prim.obj} between its fingers")
@@ -413,20 +420,20 @@ class Executor:
         self._event("grasp", obj=prim.obj)
         self.cell.reset_bias()     # §5.3.1: RB before the peg touches, so readings are contact forces
 
-    def _release(self, prim: P.Release, r: StepResult, nxt) -> None:
+    def _release(self, prim: P.Release, r: StepResult, nxt: P.Primitive | None) -> None:
         if self._pressed is not None:
             self._unload(*self._pressed)
         self.cell.release()
         self._held = None
         self._event("release", obj=prim.obj)
 
-    def _move_guarded(self, prim: P.MoveGuarded, r: StepResult, nxt) -> None:
+    def _move_guarded(self, prim: P.MoveGuarded, r: StepResult, nxt: P.Primitive | None) -> None:
         touched = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.stop_force_n,
                                 timeout=None, phase="contact")
         if prim.contact and not touched and not isinstance(nxt, (P.Insert, P.Press)):
             raise _TaskFailed(MATFAIL, "no_contact", f"no contact within {prim.distance_mm:g} mm: the part is not where it should be")
 
-    def _press(self, prim: P.Press, r: StepResult, nxt) -> None:
+    def _press(self, prim: P.Press, r: StepResult, nxt: P.Primitive | None) -> None:
         reached = self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_n,
                                 timeout=prim.timeout_s, phase=prim.why or "press")
         if prim.why in ("press_fit", "retain", "seat") and reached:
@@ -436,28 +443,28 @@ class Executor:
         if prim.why == "hold":
             self._pressed = (prim.direction, prim.distance_mm, prim.speed_mm_s)
 
-    def _pull(self, prim: P.Pull, r: StepResult, nxt) -> None:
+    def _pull(self, prim: P.Pull, r: StepResult, nxt: P.Primitive | None) -> None:
         if self._guarded(prim.direction, prim.distance_mm, prim.speed_mm_s, stop_force=prim.force_limit_n,
                          timeout=prim.timeout_s, phase="pull"):
             raise _TaskFailed(MATFAIL, "stuck", f"{prim.obj} holds with more than {prim.force_limit_n:g} N")
 
-    def _dwell(self, prim: P.Dwell, r: StepResult, nxt) -> None:
+    def _dwell(self, prim: P.Dwell, r: StepResult, nxt: P.Primitive | None) -> None:
         self._event("dwell", seconds=prim.seconds, action=prim.action)
         self.cell.dwell(prim.seconds)
 
-    def _flip(self, prim: P.Flip, r: StepResult, nxt) -> None:
+    def _flip(self, prim: P.Flip, r: StepResult, nxt: P.Primitive | None) -> None:
         from runtime.flip import flip_over          # the flip station's steps (runtime/flip.py)
         failed = flip_over(self, prim)
         if failed:
             raise _TaskFailed(MATFAIL, *failed)
 
-    def _mated(self, prim: P.Mated, r: StepResult, nxt) -> None:
+    def _mated(self, prim: P.Mated, r: StepResult, nxt: P.Primitive | None) -> None:
         self._event("mated", obj=prim.obj, side=prim.side, relation=prim.relation, asm_side=prim.asm_side,
                     removed=prim.removed)
         if prim.removed:
             self.cell.carry_away(prim.obj)
 
-    def _unload(self, direction, distance_mm: float, speed_mm_s: float) -> None:
+    def _unload(self, direction: tuple[float, float, float], distance_mm: float, speed_mm_s: float) -> None:
         """Back a hold press off before the jaws open: the arm is bent by the press, and a hand let
         go springs on by its travel (the fingertips, 0.5 mm above the block around a sheet, struck
         it). Straight back along the press until the force is off (a fifth of the contact force)."""
@@ -488,7 +495,8 @@ class Executor:
             t = self.grants[prim.grant] @ geometry.inverse(self.model.object_in_base(prim.grant)) @ t
         return t
 
-    def _guarded(self, direction, distance_mm, speed_mm_s, stop_force, timeout, phase) -> bool:
+    def _guarded(self, direction: tuple[float, float, float], distance_mm: float, speed_mm_s: float,
+                 stop_force: float, timeout: float | None, phase: str) -> bool:
         """Straight motion until |F| ≥ stop_force (True) or the distance is done (False)."""
         cell = self.cell
         d = np.asarray(direction, dtype=float)
@@ -518,7 +526,7 @@ class Executor:
                 raise _TaskFailed(MATFAIL, "timeout", f"TOUT: {phase} did not finish in {timeout or 0:g} s")
         return False
 
-    def _insert(self, prim: P.Insert, r: StepResult, nxt=None):
+    def _insert(self, prim: P.Insert, r: StepResult, nxt: P.Primitive | None = None) -> None:
         from runtime.control import DEFAULT_STRATEGY, get_strategy   # not needed to compile or check a program
         from runtime.control.strategy_params import THRESHOLDS, configured
         name = prim.strategy if prim.strategy not in ("", "auto") else self.default_strategy
@@ -534,7 +542,7 @@ class Executor:
         self._event("insert", strategy=name, depth_mm=prim.depth_mm, thresholds=thresholds,
                     **({"strategy_params": table} if table else {}))
 
-        def hook(sample):
+        def hook(sample: CycleSample) -> None:
             w = getattr(sample, "wrench", None)
             if w is not None:
                 self._cycle(getattr(sample, "phase", "insert"), w, depth=getattr(sample, "depth_mm", None))
@@ -553,7 +561,8 @@ class Executor:
         r.depth_mm = res.depth_mm
         r.peak_force_n = max(r.peak_force_n, res.peak_force_n)
         r.peak_torque_nm = max(r.peak_torque_nm, res.peak_torque_nm)
-        r.corrections = res.corrections.as_dict() if hasattr(res.corrections, "as_dict") else dict(res.corrections)
+        corrections: Any = res.corrections      # a strategy's Corrections, or a mapping from a strategy of its own
+        r.corrections = corrections.as_dict() if hasattr(corrections, "as_dict") else dict(corrections)
         if self.cell.time_s() - t0 > prim.timeout_s + 1e-9 and res.ok:
             raise _TaskFailed(MATFAIL, "timeout", f"TOUT: the insertion took longer than {prim.timeout_s:g} s")
         if not res.ok:
@@ -561,11 +570,11 @@ class Executor:
                               + (f" ({res.detail})" if getattr(res, "detail", "") else ""))
 
     # ------------------------------------------------------------ bookkeeping
-    def _peak(self, f: float, m: float):
+    def _peak(self, f: float, m: float) -> None:
         self._peaks[0] = max(self._peaks[0], f)
         self._peaks[1] = max(self._peaks[1], m)
 
-    def _cycle(self, phase: str, w, depth=None, **extra):
+    def _cycle(self, phase: str, w: ArrayLike, depth: float | None = None, **extra: Any) -> None:
         snap = self.cell.snapshot()
         rec = dict(t=self.cell.time_s(), line=self._line, prim=self._prim, event="cycle", phase=phase,
                    wrench=list(np.asarray(w, dtype=float)), depth_mm=depth, **snap, **extra)
@@ -573,14 +582,15 @@ class Executor:
         if self.on_cycle:
             self.on_cycle(rec)
 
-    def _event(self, event: str, **kw):
+    def _event(self, event: str, **kw: Any) -> None:
         self.trace.write(t=self.cell.time_s(), line=self._line, prim=self._prim, event=event, **kw)
 
 
 # What the executor does with each primitive class. A primitive with none (Twist, Screw: only the
 # fastening verbs' modules, runtime/verbs, execute them) fails its task "unsupported"; a backend
 # that cannot execute a class says so in its own refusals (runtime.cell.Backend), before anything moves.
-_HANDLERS = {
+# Each handler takes its own primitive class; the table erases that to Any for the lookup.
+_HANDLERS: dict[type, Callable[[Executor, Any, StepResult, P.Primitive | None], None]] = {
     P.Request: Executor._request,
     P.MoveFree: Executor._move_free,
     P.Grasp: Executor._grasp,

@@ -115,7 +115,7 @@ class FakeBackend(Backend):
         io = QuasiStaticPegHole(offset_mm=(0.3, 0.0), seed=1)
         base = self.t
         io_time = io.time_s
-        io.time_s = lambda: base + io_time()     # cell time goes on inside the mating
+        setattr(io, "time_s", lambda: base + io_time())     # cell time goes on inside the mating
         return io
 
     def snapshot(self) -> dict:

@@ -67,7 +67,7 @@ def frame_from_matrix(t: np.ndarray) -> Frame:
         yaw = math.degrees(math.atan2(r[1, 0], r[0, 0]))
     else:                        # gimbal lock: put it all in yaw
         roll, yaw = 0.0, math.degrees(math.atan2(-r[0, 1], r[1, 1]))
-    return Frame(tuple(float(v) for v in t[:3, 3]), (roll, pitch, yaw))
+    return Frame((float(t[0, 3]), float(t[1, 3]), float(t[2, 3])), (roll, pitch, yaw))
 
 
 class SimCell:

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from runtime import geometry as G
+from runtime.cellmodel import Obj
 from runtime.sim import compliance as compliance_mod
 from runtime.sim import hole as hole_mod
 from runtime.sim import pin_pattern
@@ -42,7 +43,7 @@ class SimError(RuntimeError):
 @dataclass
 class SimObject:
     name: str
-    obj: object                  # runtime.cellmodel.Obj
+    obj: Obj
     body: int                    # MuJoCo body id (-1 for static objects)
     geoms: list[int]
     movable: bool
@@ -372,4 +373,4 @@ class SceneBuilder:
             return np.zeros(3)
         ws = [(self.cell.objects[n].mass_kg, self.cell.object_in_base(n)[:3, 3] * MM) for n in self._sensor_parts]
         total = sum(w for w, _ in ws)
-        return sum(w * p for w, p in ws) / total
+        return sum((w * p for w, p in ws), np.zeros(3)) / total

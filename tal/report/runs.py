@@ -138,11 +138,12 @@ def read_run(path: str | Path) -> Run:
             cur.phases, cur.prims = cols["phase"], cols["prim"]
         out.append(cur)
 
-    def start(line, rec):
+    def start(line: int, rec: dict) -> Instruction:
         nonlocal cur, cols
         close()
         cur = Instruction(line=line, source=str(rec.get("source") or ""), t_start=float(rec["t"]))
         cols = {"t": [], "w": [], "d": [], "phase": [], "prim": []}
+        return cur
 
     for rec in records:
         ev, t = rec["event"], float(rec["t"])
@@ -154,7 +155,7 @@ def read_run(path: str | Path) -> Run:
             skipped += 1
             continue
         if ev == "task" or cur is None or (ln != cur.line and ev != "result"):
-            start(ln, rec)
+            cur = start(ln, rec)
         cur.t_end = t
         if ev == "cycle":
             w = rec.get("wrench")
