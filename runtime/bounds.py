@@ -178,6 +178,7 @@ CELL: tuple[Bound, ...] = (
       for k, (q, lo, hi, lo_open, src) in {
           "thread_length": (_L, 0.0, 1000.0, True, "and at most the part's length"),
           "head_diameter": (_L, 0.0, 1000.0, True, "and more than the thread's diameter (ISO 4762: d_w)"),
+          "tip_chamfer": (_L, 0.0, 1000.0, False, "and less than the radius (ISO 4753: to below the minor diameter)"),
           "joint_stiffness": ("stiffness", 0.0, 1e7, True, "assumed: stiffer than steel bolted joints (~1e6 N/mm) is no joint"),
           "shear_strength": ("pressure", 0.0, 2000.0, True, "assumed: above the strongest bolt steels (ISO 898-1, 12.9)"),
           "shoulder": (_L, 0.0, 1000.0, True, "and less than the part's length"),

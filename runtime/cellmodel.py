@@ -79,7 +79,7 @@ SIDE_KINDS = ("end", "hole", "face")
 # Optional keys of a side that the contact models need (runtime/sim/contacts), by side kind: key -> quantity.
 _MATERIAL = {"youngs_modulus": "pressure", "poisson": "count"}
 CONTACT_KEYS: dict[str, dict[str, str]] = {
-    "end": {"thread_length": "length", "head_diameter": "length",       # a bolt (SCREW)
+    "end": {"thread_length": "length", "head_diameter": "length", "tip_chamfer": "length",  # a bolt (SCREW)
             "shoulder": "length",                                         # a press-fitted pin (FORCE_FIT)
             "groove_from_end": "length", "groove_width": "length", "groove_depth": "length",  # a grooved peg end
             "lugs": "count", "lug_width": "length", "lug_height": "length", "lug_radial": "length",  # a bayonet spigot
@@ -944,6 +944,7 @@ def _check_contact(r: _Reader, c: dict[str, float], kw: dict, path: str) -> None
         ("head_diameter", d, +1, "must be more than the side's diameter"),
         ("bush_diameter", d, +1, "must be more than the hole's diameter"),
         ("groove_depth", d / 2, -1, "must be less than the radius"),
+        ("tip_chamfer", d / 2, -1, "must be less than the radius"),
         ("hook_thickness", c.get("hook_length", math.nan), -1, "must be less than hook_length"),
         ("slot_depth", depth, 0, "must be at most the socket's depth"),
         ("spring_start", c.get("slot_depth", math.nan), -1, "must be above slot_depth"),

@@ -258,14 +258,18 @@ class Executor:
             try:
                 if isinstance(wp.prim, P.Insert) and held is not None:
                     self._pull_out(wp.prim)
-                self._back_off(wp.flange)
+                goal = wp.flange
+                if isinstance(wp.prim, P.Screw):      # a stroke's roll is not retraced the short way round
+                    goal = np.array(wp.flange, dtype=float)           # (it may cross the roll's range):
+                    goal[:3, :3] = np.asarray(self.cell.flange())[:3, :3]   # backed off as the wrist is
+                self._back_off(goal)
             except SafetyStop as exc:
                 if held is None:
                     raise
                 self.cell.release()
                 rep.left[held[0]] = f"let go where it stuck at {P.format_pose(self.cell.flange())} ({exc.detail})"
                 held = None
-                self._back_off(wp.flange)
+                self._back_off(goal)
             relieved = True
         if relieved:
             rep.note(f"force relieved: backed off to {P.format_pose(self.cell.flange())}")

@@ -8,8 +8,8 @@ The controller's view, as SimMatingIO's for an insertion:
     so the depth is the advance since then;
   * wrench(): the FS6-120A's reading turned into {H}, its moments about {H}'s
     origin (on the axis): Fz < 0 is pushing in, Mz the torque about the axis;
-  * move(dz, dturn): one control cycle with the {P} target moved along {H}'s z
-    and turned about it, sent through the backend's servo_flange (the cell's
+  * move(dz, dturn, dxy): one control cycle with the {P} target moved along {H}'s z,
+    turned about it and shifted across it, sent through the backend's servo_flange (the cell's
     limits and the arm's joint ranges are checked on every cycle).
 The model's own state (the thread's clamp force, the latch) is in `state()`, for
 the trace; the verbs decide from the controller's view only.
@@ -102,11 +102,14 @@ class FasteningIO:
     def retarget(self) -> None:
         self.target = self.tip_in_host(self.sim.joint_targets_deg())
 
-    def move(self, dz_mm: float = 0.0, dturn_deg: float = 0.0) -> None:
-        """One cycle: the {P} target dz_mm along {H}'s z (negative: in) and turned dturn_deg about it."""
+    def move(self, dz_mm: float = 0.0, dturn_deg: float = 0.0, dxy_mm=(0.0, 0.0)) -> None:
+        """One cycle: the {P} target dz_mm along {H}'s z (negative: in), turned dturn_deg about it
+        (about the target's own origin), and shifted dxy_mm across it."""
         t = self.target.copy()
         if dturn_deg:
             t = _turn_about_z(t, dturn_deg)
+        t[0, 3] += dxy_mm[0]
+        t[1, 3] += dxy_mm[1]
         t[2, 3] += dz_mm
         self.target = t
         self._backend.servo_flange(self.T_H_B @ t @ self._W_P)

@@ -32,6 +32,13 @@ RUNDOWN_DPS = 180.0
 FINAL_DPS = 60.0             # the clamp builds ~0.03 N·m/° past seating: ~1 % of TORQTHR a cycle
 DEPTH_TOL_MM = 0.5
 FEED_MM_PER_N = 0.01         # the axial admittance per cycle (the arm meets 15-50 N/mm)
+# Across the axis the arm yields to the thread too (an admittance on the lateral reading, as a
+# nutrunner's floating spindle): the bolt is held off the wrist's roll axis by the grasp error and the
+# thread holds it on the hole's, so a stiff wrist turning about its own axis would drag it sideways
+# (2·e·sin(θ/2) against the grasp's ~16 N/mm: 19.9 N, 2 N·m at the FS6-120A 100 mm off its axis, after
+# 67° with e = 1.5 mm). The pads and arm give ~16 N/mm at the tip: 0.01 mm/N a cycle converges in a few.
+LATERAL_MM_PER_N = 0.01
+LATERAL_MAX_MM = 0.05        # per cycle
 SLIP_DEG = 20.0              # the torque flat this long with the bolt standing still: it slips
 SLIP_FLAT = 0.10             # "flat": within 10 % (past seating a rigid grasp adds ~0.03 N·m/°, 0.6 N·m in 20°)
 SLIP_ADVANCE_MM = 0.05
@@ -46,11 +53,16 @@ def run(ex, prim, r) -> None:
         ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, skipped="the bolt is tightened")
         return
     if not n:
-        n.update(start=io.depth_mm(), turned=0.0, peak=0.0, low_since=None, slip_since=None)
+        n.update(start=io.depth_mm(), turned=0.0, peak=0.0, low_since=None, slip_since=None, held=ex._held)
     else:
         io.regrasped(n["depth"])          # the bolt stood still in its thread while the wrist turned back
-        if ex._held is not None:          # regrasped in the assembly: a recovery lets it go there
-            ex._held = (ex._held[0], ex._held[1], False)
+        if ex._held is not None:
+            if n["depth"] - n["start"] > 0.5 * prim.pitch_mm:
+                # regrasped in the assembly (the thread has it: it advanced): a recovery lets it go there
+                ex._held = (ex._held[0], ex._held[1], False)
+            elif n["held"] is not None:
+                # it never advanced: still the part as first grasped, which a recovery carries back
+                ex._held = n["held"]
     grip = grip_torque_nm(ex.model, io.part)
     target = prim.depth_mm or prim.turns * prim.pitch_mm
     ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, turns=prim.turns, depth_mm=round(io.depth_mm(), 3))
@@ -65,7 +77,8 @@ def run(ex, prim, r) -> None:
         slow = torque > 0.1 * prim.torque_nm or depth > target - prim.pitch_mm
         da = min((FINAL_DPS if slow else RUNDOWN_DPS) * ex.cell.cycle_s, stroke - turned)
         push = -float(w[2])
-        io.move(dz_mm=-(prim.pitch_mm * da / 360.0) - FEED_MM_PER_N * (prim.push_force_n - push), dturn_deg=-da)
+        io.move(dz_mm=-(prim.pitch_mm * da / 360.0) - FEED_MM_PER_N * (prim.push_force_n - push), dturn_deg=-da,
+                dxy_mm=_yield(w))
         turned += da
         n["turned"] += da
         w = common.cycle(ex, s, "screw", stroke=prim.stroke, turned_deg=round(n["turned"], 2))
@@ -80,6 +93,12 @@ def run(ex, prim, r) -> None:
         common.fail(ex, s, "no_torque", f"{n['turned'] / 360:.2f} turns to {io.depth_mm():.2f} mm without "
                     f"TORQTHR {prim.torque_nm:g} N·m (peak {n['peak']:.3f} N·m)")
     common.unload(ex, s)
+
+
+def _yield(w) -> tuple[float, float]:
+    """The lateral step that relieves the reading's force across the axis (the host feels the part
+    pushed the way the hand is off: move against it)."""
+    return tuple(max(-LATERAL_MAX_MM, min(LATERAL_MAX_MM, -LATERAL_MM_PER_N * float(f))) for f in w[:2])
 
 
 def _outcome(ex, s, prim, torque: float, depth: float, target: float, grip: float) -> None:

@@ -28,6 +28,7 @@ slot depth with every end with lugs, a grooved end with every hole with hooks.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -77,6 +78,7 @@ class Mount:
     couple_q: float = 0.0        # the slide where it coupled (m)
     slip_deg: float = 0.0        # how far the part has slipped in the grasp
     grip_nm: float = math.inf
+    lead_in: dict | None = None  # a bolt's lateral offset at the mouth, taken up by the chamfer (see _lead_in)
 
     @property
     def spec(self):
@@ -191,6 +193,7 @@ class Mounts:
             mt.ids["p_S"], mt.ids["z_S"] = T_at[:3, 3], T_at[:3, 2]
             if mt.kind == "screw":
                 mt.ids["range"] = m.jnt_range[mt.ids["jnt"][0]].copy()
+                mt.ids["spec"] = mt.handle.spec
         self.reset()
 
     def find(self, kind: str, part_side: str, host_side: str) -> Mount | None:
@@ -208,9 +211,11 @@ class Mounts:
             m.eq_data[mt.ids["lock"], 0] = 0.0
             m.geom_contype[mt.ids["geoms"]] = 0
             m.geom_conaffinity[mt.ids["geoms"]] = 0
+            mt.lead_in = None
             if mt.kind == "screw":
                 th = mt.handle
-                th.engaged = th.stripped = False
+                th.spec = mt.ids["spec"]
+                th.engaged = th.stripped = th.missed = False
                 th._gall_turns0 = None
                 d.eq_active[th.ids["thread"]] = 0
                 d.eq_active[th.ids["rest"]] = 0
@@ -244,11 +249,17 @@ class Mounts:
             # the bolt's tip rests on the first flank at the mouth until the thread catches
             hi = max(depth, 0.0)
             m.jnt_range[mt.ids["jnt"][0]] = [mt.ids["range"][0], hi]
+            # a bolt entering tilted cross-threads (thread.py's galling): the tilt it really has now
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, -float(rel[2, 2])))))
+            mt.handle.spec = dataclasses.replace(mt.ids["spec"], tilt_deg=tilt)
         mujoco.mj_forward(m, d)
         # weld the part to the moving body where both are now
         T_mov = _world(d, mt.ids["body"])
         T_part = _world(d, part.body)
         r = G.inverse(T_mov) @ T_part
+        if mt.kind == "screw":
+            mt.lead_in = _lead_in(self.cell, mt, rel, r)
+            mt.handle.missed = mt.lead_in["missed"]
         eq = mt.ids["couple"]
         m.eq_data[eq, 0:3] = 0.0
         m.eq_data[eq, 3:6] = r[:3, 3]
@@ -292,6 +303,8 @@ class Mounts:
                     continue
             if mt.kind == "screw":
                 th = mt.handle
+                if mt.lead_in is not None and not th.engaged:
+                    self._enter(mt, m, d, q)
                 was = th.engaged
                 th.update(m, d)
                 if th.engaged and not was:             # caught: the head's seat is the stop now
@@ -301,6 +314,26 @@ class Mounts:
                 mt.handle.update(m, d)
             if len(mt.ids["q"]) > 1 and math.isfinite(mt.grip_nm):
                 self._slip(mt, m, d)
+
+    def _enter(self, mt: Mount, m, d, q: float) -> None:
+        """The bolt's tip through the mouth's 45° chamfer: within the lead-in (the hole's chamfer, the
+        bolt end's and the thread's radial clearance) the chamfers push it onto the hole's axis over the chamfer's depth (the weld's
+        lateral offset is taken up, the grasp's compliance and the arm give way and the sensor reads
+        the push); beyond it the tip lands on the face beside the mouth: the thread never catches and
+        the bolt spins there (no_engagement). Without this the bolt was welded to the thread's hinge at its offset and,
+        turned about the hole's axis, swung the part (and the hand) round a circle of that radius."""
+        li = mt.lead_in
+        if li["missed"]:
+            # the tip on the face beside the mouth: the thread cannot catch; the model still bears it
+            # along the axis and turns with it, but across the axis it goes where the hand takes it
+            # (the weld's anchor follows it there: sliding on the face, its friction neglected)
+            r = G.inverse(_world(d, mt.ids["body"])) @ _world(d, self.sim._object(mt.part).body)
+            m.eq_data[mt.ids["couple"], 3:5] = r[:2, 3]
+            return
+        f = min(1.0, max(0.0, (q + li["chamfer_m"]) / li["chamfer_m"])) if li["chamfer_m"] > 0 else float(q >= 0)
+        if f != li["f"]:
+            li["f"] = f
+            m.eq_data[mt.ids["couple"], 3:6] = li["r0"] - f * li["shift"]
 
     def _slip(self, mt: Mount, m, d) -> None:
         """The grasp carries at most grip_nm about the part's axis: beyond, re-anchor it where the part is."""
@@ -346,9 +379,24 @@ class Mounts:
         else:
             st = mt.handle.read(self.sim.model, d)
             out.update(advance_mm=round(st.depth_mm, 4), bend_mm=round(st.bend_mm, 4), snapped=bool(st.snapped))
+        if mt.lead_in is not None:           # the bolt's offset from the hole's axis where it coupled
+            out.update(offset_mm=round(mt.lead_in["offset_mm"], 3), missed=mt.lead_in["missed"])
         if math.isfinite(mt.grip_nm):
             out["slip_deg"] = round(mt.slip_deg, 3)
         return out
+
+
+def _lead_in(cell, mt: Mount, rel: np.ndarray, weld: np.ndarray) -> dict:
+    """What the chamfer does with the bolt's lateral offset: `rel` is its end in the side's frame, `weld`
+    the part in the model's body (whose axes are the side's at coupling: the hinge at zero)."""
+    hole, end = cell.sides[mt.host_side], cell.sides[mt.part_side]
+    offset = np.array([rel[0, 3], rel[1, 3], 0.0])              # m, in the side's frame = the body's
+    # the lead-in: the hole's chamfer, the bolt end's own (ISO 4753) and the radial clearance
+    capture = (hole.chamfer_mm + end.param("tip_chamfer", 0.0)
+               + max(0.0, hole.diameter_mm - end.diameter_mm) / 2.0) * MM
+    return dict(r0=weld[:3, 3].copy(), shift=offset, chamfer_m=hole.chamfer_mm * MM, f=0.0,
+                offset_mm=float(np.linalg.norm(offset)) / MM, capture_mm=capture / MM,
+                missed=bool(np.linalg.norm(offset) > capture))
 
 
 def _under(m, b: int, top: int) -> bool:

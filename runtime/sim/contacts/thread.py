@@ -137,6 +137,7 @@ class ScrewThread:
     ids: dict = field(default_factory=dict)
     engaged: bool = False
     stripped: bool = False
+    missed: bool = False         # the tip landed beside the mouth (mount.py's lead-in): it cannot catch
     _gall_turns0: float | None = None
 
     # ---------------------------------------------------------------- build
@@ -195,7 +196,7 @@ class ScrewThread:
         """Call before every mj_step: the catch and the stripping latches, and the friction of the last forces."""
         ts, i = self.spec, self.ids
         theta = float(data.qpos[i["qr"]])
-        if not self.engaged and not self.stripped and abs(ts.pitch_mm - ts.hole_pitch_mm) < PITCH_MATCH_MM \
+        if not self.engaged and not self.stripped and not self.missed and abs(ts.pitch_mm - ts.hole_pitch_mm) < PITCH_MATCH_MM \
                 and theta >= math.radians(ts.catch_deg):
             model.eq_data[i["thread"], 0] = data.ten_length[i["ten"]]   # hold the helix where it caught
             data.eq_active[i["thread"]] = 1
