@@ -188,8 +188,6 @@ def test_push_twist_locks_and_holds_against_the_pull_check(tmp_path):
     assert 25.0 < stop["model"]["angle_deg"] < 35.0                      # the end wall at the slot's 30°
 
 
-@pytest.mark.xfail(strict=True, reason="open since the compliant grasp (issue 10) was merged with the fastening "
-                   "verbs (issue 11): the twist's torque overshoots TORQTHR by 40 % at the early stop")
 def test_push_twist_with_the_wrong_angle_ends_early_stop(tmp_path):
     run = run_task(tmp_path, TWIST + " ANGLE.EQ. 60 deg", ["CAP1"])
     r = run.result
@@ -207,8 +205,6 @@ def test_same_seed_same_result(tmp_path):
     assert math.isfinite(a.depth_mm)
 
 
-@pytest.mark.xfail(strict=True, reason="open since the compliant grasp (issue 10) was merged with the fastening "
-                   "verbs (issue 11): a 100 N grasp no longer slips at 0.3 N·m about the bolt's axis")
 def test_a_grasp_weaker_in_the_real_cell_slips_and_ends_grasp_slip(tmp_path):
     # planned for the 300 N gripper; the real one closes with 100 N: it carries 0.3 N·m, not 0.8
     plan_cell = cell_with(tmp_path, SHORT_BOLT)

@@ -85,13 +85,18 @@ def twist(ex, prim, r) -> None:
 
 
 def _untwist(ex, s, turned: float) -> None:
-    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it."""
+    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it.
+    It pushes as the seat did (the spring beaten): at the end wall the spring would otherwise lift
+    the lugs into the detent notch, whose side wall stops the turn back, met at the twist's speed
+    (0.70 N·m against TORQTHR 0.5 in one cycle when it turned back with the push let off)."""
     io = s.io
     io.retarget()
     back = TWIST_DPS * ex.cell.cycle_s
     a0 = io.turn_deg()
+    hold = s.notes.get("push_n", 0.0)
+    w = io.wrench()
     while a0 - io.turn_deg() < turned - ANGLE_TOL_DEG:
-        io.move(dturn_deg=-back)
+        io.move(dz_mm=-FEED_MM_PER_N * (hold - -float(w[2])), dturn_deg=-back)
         w = common.cycle(ex, s, "untwist")
         if -float(w[5]) > CHECK_TORQUE_NM:
             return

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from runtime.sim.contacts.mount import grip_torque_nm
 from runtime.sim.contacts.thread import STRIP_DEG
 from runtime.verbs import common
@@ -40,7 +42,8 @@ FEED_MM_PER_N = 0.01         # the axial admittance per cycle (the arm meets 15-
 LATERAL_MM_PER_N = 0.01
 LATERAL_MAX_MM = 0.05        # per cycle
 SLIP_DEG = 20.0              # the torque flat this long with the bolt standing still: it slips
-SLIP_FLAT = 0.10             # "flat": within 10 % (past seating a rigid grasp adds ~0.03 N·m/°, 0.6 N·m in 20°)
+SLIP_FLAT = 0.30             # "flat": the trend over SLIP_DEG within 30 % of the torque (past seating a rigid
+                             # grasp adds ~0.03 N·m/°, 0.6 N·m in 20°; a slipping one chatters ±30 % about its grip)
 SLIP_ADVANCE_MM = 0.05
 NO_ENGAGEMENT_TURNS = 1.25   # a thread catches within its first turn
 
@@ -122,10 +125,13 @@ def _outcome(ex, s, prim, torque: float, depth: float, target: float, grip: floa
     hist.append((turned, torque, depth))
     while hist and turned - hist[0][0] > SLIP_DEG:
         hist.pop(0)
-    if turned - hist[0][0] >= SLIP_DEG * 0.95 and torque >= 0.1 * prim.torque_nm:
-        ts = [h[1] for h in hist]
-        if max(ts) - min(ts) < SLIP_FLAT * torque and abs(depth - hist[0][2]) < SLIP_ADVANCE_MM:
-            _fail(ex, s, "grasp_slip", f"the torque held at {torque:.3f} N·m while the wrist turned {SLIP_DEG:g}° "
+    if turned - hist[0][0] >= SLIP_DEG * 0.95 and torque >= 0.1 * prim.torque_nm and len(hist) >= 3:
+        # flat: no rise over the window (a slipping grasp chatters, stick-slip, about what it carries;
+        # a rigid one past seating rises ~0.03 N·m/°)
+        ang, ts = np.array([h[0] for h in hist]), np.array([h[1] for h in hist])
+        rise = float(np.polyfit(ang, ts, 1)[0]) * SLIP_DEG
+        if abs(rise) < SLIP_FLAT * float(ts.mean()) and abs(depth - hist[0][2]) < SLIP_ADVANCE_MM:
+            _fail(ex, s, "grasp_slip", f"the torque held at {ts.mean():.3f} N·m while the wrist turned {SLIP_DEG:g}° "
                   f"without the bolt advancing: the part slips in the fingers short of TORQTHR "
                   f"{prim.torque_nm:g} N·m (the cell model's grasp carries {grip:.3f} N·m)")
     if n["peak"] > 0.1 * prim.torque_nm and torque < 0.2 * n["peak"]:

@@ -48,6 +48,7 @@ COUPLE_SOLIMP = (0.9999, 0.9999, 1e-4, 0.5, 2.0)
 UPDATE_EVERY = 4            # physics steps (2 ms at the cell's 0.5 ms step) between the models' updates
 EXIT_M = 1e-3               # a part drawn this far back out of its side (or above where it coupled) leaves the model
 MOVING_ARMATURE = 1e-2       # kg on its slide: the arm's own inertia drives it, not an assumed one
+SLIP_TWIST_NM_RAD = 100.0    # the wrist roll servo's stiffness (runtime/robots/sir1.toml): see _slip
 
 
 def grip_torque_nm(cell, part: str) -> float:
@@ -78,6 +79,7 @@ class Mount:
     couple_q: float = 0.0        # the slide where it coupled (m)
     slip_deg: float = 0.0        # how far the part has slipped in the grasp
     grip_nm: float = math.inf
+    hand_angle: float | None = None   # the hand's turn about the side's axis at the last slip update
     lead_in: dict | None = None  # a bolt's lateral offset at the mouth, taken up by the chamfer (see _lead_in)
 
     @property
@@ -211,7 +213,7 @@ class Mounts:
             m.eq_data[mt.ids["lock"], 0] = 0.0
             m.geom_contype[mt.ids["geoms"]] = 0
             m.geom_conaffinity[mt.ids["geoms"]] = 0
-            mt.lead_in = None
+            mt.lead_in = mt.hand_angle = None
             if mt.kind == "screw":
                 th = mt.handle
                 th.spec = mt.ids["spec"]
@@ -269,7 +271,7 @@ class Mounts:
         for g in part.geoms:              # the model is the contact now
             m.geom_contype[g] = 0
             m.geom_conaffinity[g] = 0
-        mt.coupled, mt.entered, mt.couple_q = True, False, float(d.qpos[qs[0]])
+        mt.coupled, mt.entered, mt.couple_q, mt.hand_angle = True, False, float(d.qpos[qs[0]]), None
         self.active.append(mt)
         mujoco.mj_forward(m, d)
 
@@ -336,23 +338,38 @@ class Mounts:
             m.eq_data[mt.ids["couple"], 3:6] = li["r0"] - f * li["shift"]
 
     def _slip(self, mt: Mount, m, d) -> None:
-        """The grasp carries at most grip_nm about the part's axis: beyond, re-anchor it where the part is."""
+        """The grasp carries at most grip_nm about the part's axis: beyond, the part turns in the fingers.
+        A Coulomb slip: the weld's anchor is turned about the part's own axis by the excess over the
+        stiffness of what twists it (the wrist roll's servo), and does not follow the hand's turn
+        while it slips.
+        The weld itself is near-rigid since the grasp hangs from the compliance chain's light hand
+        (compliance.py): re-anchoring it where the part already is, as before, no longer slipped."""
         sim = self.sim
         part = sim._object(mt.part)
         if part.state != "held":
+            mt.hand_angle = None          # let go: the next grasp starts afresh
             return
         # what the grasp passes on is what the side's frame takes about its axis: the load on the
         # FS6-120A (the true one) about the side's axis (the model's masses are negligible)
         torque = self.axial_torque(mt)
+        R_side = d.xmat[m.body(f"{mt.prefix}_at").id].reshape(3, 3)
+        hand_x = R_side.T @ d.xmat[sim.compliance.hand_body].reshape(3, 3)[:, 0]
+        angle = math.atan2(hand_x[1], hand_x[0])                  # the hand's turn about the side's axis
+        turned = _wrap(angle - mt.hand_angle) if mt.hand_angle is not None else 0.0
+        mt.hand_angle = angle
         if abs(torque) <= mt.grip_nm:
             return
-        # the weld's twist is a linear spring: move its anchor toward where the part is by the share of
-        # the torque beyond the grip, so that it passes on just what the friction carries (kinetic slip);
-        # the turn only: the grip still holds the part along and across its axis
-        rel = G.inverse(_world(d, sim.compliance.hand_body)) @ _world(d, part.body)   # the weld's body
-        before = m.eq_data[part.weld, 6:10].copy()
-        m.eq_data[part.weld, 6:10] = _slerp(before, _quat(rel[:3, :3]), 1.0 - mt.grip_nm / abs(torque))
-        mt.slip_deg += _angle_between(before, m.eq_data[part.weld, 6:10])
+        part_z = d.xmat[part.body].reshape(3, 3)[:, 2]
+        # slipping: the part does not follow the hand's turn since the last update (kinetic friction
+        # holds it at the grip: a lagging correction alone let the torque wind up 0.2 N·m past it),
+        # and the excess is let off; the host turns it back against the wrist, so it turns that way
+        dphi = -math.copysign(1.0, float(R_side[:, 2] @ part_z)) * (
+            turned + math.copysign(1.0, torque) * (abs(torque) - mt.grip_nm) / SLIP_TWIST_NM_RAD)
+        q = np.zeros(4)
+        mujoco.mju_mulQuat(q, m.eq_data[part.weld, 6:10].copy(), np.array([math.cos(dphi / 2), 0.0, 0.0,
+                                                                             math.sin(dphi / 2)]))
+        m.eq_data[part.weld, 6:10] = q
+        mt.slip_deg += abs(math.degrees(dphi))
 
     def axial_torque(self, mt: Mount) -> float:
         """The true load's moment about the side's axis (N·m, + about z out of the side)."""
@@ -414,6 +431,10 @@ def _world(d, body: int) -> np.ndarray:
     return t
 
 
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _slerp(q1, q2, f: float) -> np.ndarray:
