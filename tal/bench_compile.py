@@ -36,7 +36,7 @@ def pegs(rng: random.Random) -> list[str]:
 def cycle(rng: random.Random) -> list[str]:
     f = lambda lo, hi: f"{rng.uniform(lo, hi):.1f}"   # noqa: E731
     return [
-        # TORQTHR within what the grasp carries (2·μ·grip_force·r = 1.05 N·m on BOLT)
+        # TORQTHR within what the grasp carries (2·μ·grip_force·r = 1.75 N·m on BOLT, the pads' μ 0.5)
         f"SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. {f(0.5, 1.0)} Nm",
         f"MULT_PEG_IN_HOLE FORK FORK_SIDE1 FIT BLOCKS_SIDE7 GUARDED DEPTH.EQ. {f(5, 12)} mm",
         # FREE_MOVE placings take no FORCETHR, SPEED or TIMEOUT (they would act on nothing)

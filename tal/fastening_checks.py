@@ -57,14 +57,13 @@ def fastening_diagnostics(cell: CellModel, verb: str, obj: str, held: Side, asm:
                                   cs.get("FORCETHR", span), f"FORCETHR.EQ. {math.ceil(ss.mating_force_n * 1.5)} N",
                                   severity="warning"))
     if task.verb in ("SCREW", "PUSH_TWIST") and cell.grip_force_n > 0:
-        from runtime.sim.contacts.mount import grip_torque_nm
+        from runtime.sim.contacts.mount import grip_torque_nm, jaw_friction
         carried = grip_torque_nm(cell, task.obj)
         torque = float(task.params.get("TORQTHR", cell.defaults.screw_torque_nm if task.verb == "SCREW"
                                        else cell.defaults.torque_limit_nm))
         if torque > carried:
-            o = cell.objects[task.obj]
             out.append(Diagnostic(f"the grasp cannot carry TORQTHR {torque:g} N·m: {task.obj} slips in the fingers beyond "
-                                  f"2·μ·F_grip·r = {carried:.3f} N·m (μ {o.friction:g}, grip_force "
+                                  f"2·μ·F_grip·r = {carried:.3f} N·m (μ {jaw_friction(cell, task.obj):g} of the pads, grip_force "
                                   f"{cell.grip_force_n:g} N)", cs.get("TORQTHR", span),
                                   "a lower TORQTHR, or a stronger gripper ([gripper] grip_force in the cell model)"))
     return out

@@ -121,7 +121,7 @@ def test_a_grasp_that_cannot_carry_torqthr_is_a_check_error(tmp_path):
     cell = cell_with(tmp_path, ("grip_force = 350.0", "grip_force = 100.0"))
     comp = compile_text("SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 30 mm\n",
                         "t.tal", cell=cell)
-    assert not comp.ok and "2·μ·F_grip·r = 0.300 N·m" in comp.report()
+    assert not comp.ok and "2·μ·F_grip·r = 0.500 N·m (μ 0.5 of the pads" in comp.report()   # 2·0.5·100 N·5 mm
     assert compile_text("SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED\n", "t.tal", cell=load_cell(str(THESIS))).ok   # 1 N·m default
 
 
@@ -206,7 +206,7 @@ def test_same_seed_same_result(tmp_path):
 
 
 def test_a_grasp_weaker_in_the_real_cell_slips_and_ends_grasp_slip(tmp_path):
-    # planned for the 300 N gripper; the real one closes with 100 N: it carries 0.3 N·m, not 0.8
+    # planned for the 350 N gripper; the real one closes with 100 N: it carries 0.5 N·m, not 0.8
     plan_cell = cell_with(tmp_path, SHORT_BOLT)
     (tmp_path / "real").mkdir()
     real = cell_with(tmp_path / "real", SHORT_BOLT, ("grip_force = 350.0", "grip_force = 100.0"))
@@ -214,8 +214,9 @@ def test_a_grasp_weaker_in_the_real_cell_slips_and_ends_grasp_slip(tmp_path):
                    ["BOLT"], plan_cell=plan_cell, run_cell=real)
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "grasp_slip"), r.detail
-    # about the bolt's axis: what the fingers carry (0.3 N·m), never TORQTHR (the result's peak torque is
-    # also |M| at the sensor, where the 5 N push 68 mm off its axis makes 0.39 N·m)
-    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) < 0.3 * 1.1
-    assert run.cycles()[-1]["model"]["slip_deg"] > 5.0           # the part lagged the wrist
+    # about the bolt's axis: what the fingers carry (2·μ·F·r with the pads' μ 0.5: 0.5 N·m), never TORQTHR
+    # (the result's peak torque is also |M| at the sensor, where the 5 N push 68 mm off its axis makes 0.39 N·m)
+    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) < 0.5 * 1.1
+    # the part lagged the wrist (0 without a slip; the 20° window also winds up the roll servo and the clamp)
+    assert run.cycles()[-1]["model"]["slip_deg"] > 2.0
     _safe(run)

@@ -51,15 +51,22 @@ MOVING_ARMATURE = 1e-2       # kg on its slide: the arm's own inertia drives it,
 SLIP_TWIST_NM_RAD = 100.0    # the wrist roll servo's stiffness (runtime/robots/sir1.toml): see _slip
 
 
+def jaw_friction(cell, part: str) -> float:
+    """μ between the jaws and the part: the pads' ([gripper] pad_friction, what compliance.py's
+    slip moments use too) when the cell model describes them, else the part's own friction."""
+    g = getattr(cell, "gripper", None)
+    return float(g.pad_friction) if g is not None else float(cell.objects[part].friction)
+
+
 def grip_torque_nm(cell, part: str) -> float:
-    """What the grasp carries about the part's axis: 2·μ·F_grip·r (two jaws, μ of the part,
-    r its radius at the jaws), or inf when the cell model gives no grip force."""
+    """What the grasp carries about the part's axis: 2·μ·F_grip·r (two jaws, μ = jaw_friction,
+    r the part's radius at the jaws), or inf when the cell model gives no grip force."""
     grip = float(getattr(cell, "grip_force_n", 0.0) or 0.0)
     o = cell.objects[part]
     if grip <= 0.0:
         return math.inf
     r = (o.diameter_mm if o.shape == "cylinder" else min(o.size_mm[0], o.size_mm[1])) / 2.0
-    return 2.0 * o.friction * grip * r * MM
+    return 2.0 * jaw_friction(cell, part) * grip * r * MM
 
 
 @dataclass
