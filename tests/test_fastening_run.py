@@ -102,12 +102,18 @@ def test_screw_runs_down_in_strokes_and_tightens_to_iso_16047(tmp_path):
     assert lead == pytest.approx(1.5, rel=0.02)
 
 
-def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
+def _short_screw_in_a_real_cell(tmp_path, real_edit: tuple[str, str]):
+    """SCREW of the 3 mm thread planned on the thesis cell, run in a real cell that differs by `real_edit`."""
     plan_cell = cell_with(tmp_path, SHORT_BOLT)
     (tmp_path / "real").mkdir()
-    real = cell_with(tmp_path / "real", SHORT_BOLT, ("thread_pitch = 1.5\njoint_stiffness", "thread_pitch = 1.25\njoint_stiffness"))
-    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
-                   ["BOLT"], plan_cell=plan_cell, run_cell=real)
+    real = cell_with(tmp_path / "real", SHORT_BOLT, real_edit)
+    return run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                    ["BOLT"], plan_cell=plan_cell, run_cell=real)
+
+
+def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
+    run = _short_screw_in_a_real_cell(tmp_path, ("thread_pitch = 1.5\njoint_stiffness",
+                                                 "thread_pitch = 1.25\njoint_stiffness"))
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "no_engagement"), r.detail
     assert not any(c["model"].get("engaged") for c in run.cycles())
@@ -207,11 +213,7 @@ def test_same_seed_same_result(tmp_path):
 
 def test_a_grasp_weaker_in_the_real_cell_slips_and_ends_grasp_slip(tmp_path):
     # planned for the 350 N gripper; the real one closes with 100 N: it carries 0.5 N·m, not 0.8
-    plan_cell = cell_with(tmp_path, SHORT_BOLT)
-    (tmp_path / "real").mkdir()
-    real = cell_with(tmp_path / "real", SHORT_BOLT, ("grip_force = 350.0", "grip_force = 100.0"))
-    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
-                   ["BOLT"], plan_cell=plan_cell, run_cell=real)
+    run = _short_screw_in_a_real_cell(tmp_path, ("grip_force = 350.0", "grip_force = 100.0"))
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "grasp_slip"), r.detail
     # about the bolt's axis: what the fingers carry (2·μ·F·r with the pads' μ 0.5: 0.5 N·m), never TORQTHR

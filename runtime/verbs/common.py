@@ -51,6 +51,24 @@ def cycle(ex, s: Session, phase: str, **extra) -> np.ndarray:
     return w
 
 
+@dataclass
+class Start:
+    """What a verb's guarded motion opens with: its session, the IO re-targeted where the arm is,
+    the deadline of its TOUT and the step of one cycle at the primitive's speed."""
+    s: Session
+    io: object
+    spec: object
+    t_end: float
+    step_mm: float
+
+
+def begin(ex, kind: str, prim) -> Start:
+    s = session(ex, kind)
+    s.io.retarget()
+    speed = getattr(prim, "speed_mm_s", 0.0) or 0.0
+    return Start(s, s.io, s.io.spec, deadline(ex, prim.timeout_s), max(speed * ex.cell.cycle_s, 1e-4))
+
+
 def deadline(ex, timeout_s: float) -> float:
     return ex.cell.time_s() + timeout_s
 

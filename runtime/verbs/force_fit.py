@@ -26,11 +26,8 @@ OVERTRAVEL_MM = 2.0
 
 
 def run(ex, prim, r) -> None:
-    s = common.session(ex, "force_fit")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
-    step = max(prim.speed_mm_s * ex.cell.cycle_s, 1e-4)
+    b = common.begin(ex, "force_fit", prim)
+    s, io, spec, t_end, step = b.s, b.io, b.spec, b.t_end, b.step_mm
     push, cocked = 0.0, False
     ex._event("press", model="force_fit", force_n=prim.force_n, depth_mm=prim.distance_mm,
               lame_slope_n_mm=round(spec.slope_n_mm, 3), lame_seat_n=round(spec.force_n(spec.seat_mm), 2))

@@ -33,11 +33,8 @@ RETAIN_TRAVEL_MM = 0.5
 
 
 def run(ex, prim, r) -> None:
-    s = common.session(ex, "peg_retain")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
-    step = max(prim.speed_mm_s * ex.cell.cycle_s, 1e-4)
+    b = common.begin(ex, "peg_retain", prim)
+    s, io, spec, t_end, step = b.s, b.io, b.spec, b.t_end, b.step_mm
     push, peak, peak_at, touched, snap_at = 0.0, 0.0, 0.0, None, None
     start = io.depth_mm()
     ex._event("press", model="peg_retain", force_n=prim.force_n, bayer_w_n=round(spec.mating_force_n, 2))

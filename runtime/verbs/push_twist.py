@@ -31,11 +31,8 @@ FEED_MM_PER_N = 0.005       # the axial admittance while twisting (the arm meets
 
 
 def seat(ex, prim, r) -> None:
-    s = common.session(ex, "push_twist")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
-    step = max(prim.speed_mm_s * ex.cell.cycle_s, 1e-4)
+    b = common.begin(ex, "push_twist", prim)
+    s, io, spec, t_end, step = b.s, b.io, b.spec, b.t_end, b.step_mm
     push = 0.0
     while True:
         io.move(dz_mm=-common.step_toward(step, push, prim.force_n))
@@ -53,10 +50,8 @@ def seat(ex, prim, r) -> None:
 
 
 def twist(ex, prim, r) -> None:
-    s = common.session(ex, "push_twist")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
+    b = common.begin(ex, "push_twist", prim)
+    s, io, spec, t_end = b.s, b.io, b.spec, b.t_end
     hold = 0.5 * prim.push_force_n                       # half the push while twisting
     a0 = io.turn_deg()
     turned, torque = 0.0, 0.0
