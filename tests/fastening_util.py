@@ -52,7 +52,7 @@ class Run:
 
 
 def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_cell=None, seed: int = 1,
-             host: tuple[str, str, float] | None = None) -> Run:
+             host: tuple[str, str, float] | None = None, grasp_tilt_deg: float = 0.0) -> Run:
     """Plan `line` on `plan_cell` (the thesis cell), run its mating on a sim of `run_cell` (the same
     unless the real cell differs from the model), from the position pose with the part held.
     `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN)."""
@@ -73,7 +73,7 @@ def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_ce
         T = run_cell.side_in_base(side) @ G.translate(0, 0, -depth) @ G.FLIP \
             @ G.inverse(run_cell.sides[f"{name}_SIDE1"].pose.matrix()) @ G.translate(0, 0, -0.005)
         sim._place(sim._object(name), _to_m(T))
-    _hold_at(sim, run_cell, prims[at].pose, grasp.obj)
+    _hold_at(sim, run_cell, prims[at].pose, grasp.obj, grasp_tilt_deg)
     backend = SimBackend(run_cell, sim=sim)
     path = tmp_path / "trace.jsonl"
     trace = Trace(path)
@@ -84,13 +84,20 @@ def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_ce
     return Run(r, rep, [json.loads(x) for x in path.read_text().splitlines()], sim)
 
 
-def _hold_at(sim: SimCell, cell, pose, obj: str) -> None:
-    """The arm at a plan pose, standing still, with `obj` between its fingers as a grasp holds it."""
+def _hold_at(sim: SimCell, cell, pose, obj: str, tilt_deg: float = 0.0) -> None:
+    """The arm at a plan pose, standing still, with `obj` between its fingers as a grasp holds it
+    (turned `tilt_deg` about an axis along the jaws' through its lower end: a part gripped askew)."""
     q = np.asarray(cell.robot.nearest(P.pose_matrix(pose), cell.robot.home_joints_deg).joints_deg, float)
     sim.data.qpos[sim._jnt_qpos] = np.radians(q)
     sim.command_joints_deg(q)
     sim.advance(0.3)
     o = cell.objects[obj]
     T = sim.hand_pose() @ cell.tool.matrix() @ G.inverse(o.grasp.matrix())
+    if tilt_deg:                # about the part's lower end (its tip stays on the plan's axis)
+        tip = np.asarray(T)[:3, :3] @ [0.0, 0.0, -o.height_mm / 2.0] + np.asarray(T)[:3, 3]
+        R_y = np.asarray(T)[:3, :3] @ G.rot_y(tilt_deg) @ np.asarray(T)[:3, :3].T     # about {G} y, in the base
+        T = np.array(T, float)
+        T[:3, 3] = tip + R_y @ (T[:3, 3] - tip)
+        T[:3, :3] = R_y @ T[:3, :3]
     sim._place(sim._object(obj), _to_m(T))
     mujoco.mj_forward(sim.model, sim.data)

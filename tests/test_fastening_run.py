@@ -123,6 +123,19 @@ def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
     assert "BOLT" in run.recovery.released or "BOLT" in run.recovery.left
 
 
+def test_a_bolt_gripped_askew_cross_threads_and_stops_short_of_its_depth(tmp_path):
+    # 3° off the hole's axis in the fingers (the thread tolerates ~2°, thread.py): the flanks gall, the
+    # torque reaches TORQTHR before the depth window; the tilt is the one the bolt really has at the mouth
+    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                   ["BOLT"], plan_cell=cell_with(tmp_path, SHORT_BOLT), grasp_tilt_deg=3.0)
+    r = run.result
+    assert (r.robstate, r.failure) == ("MATFAIL", "cross_thread"), r.detail
+    assert any(c["model"]["engaged"] for c in run.cycles("screw"))          # it caught, then jammed
+    assert run.cycles("screw")[-1]["model"]["advance_mm"] < 3.0 - 0.5       # short of the seat
+    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) <= 0.8 * 1.15   # never beyond TORQTHR
+    _safe(run)
+
+
 def test_a_grasp_that_cannot_carry_torqthr_is_a_check_error(tmp_path):
     cell = cell_with(tmp_path, ("grip_force = 350.0", "grip_force = 100.0"))
     comp = compile_text("SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 30 mm\n",

@@ -404,7 +404,8 @@ class Mounts:
             st = mt.handle.read(self.sim.model, d)
             out.update(advance_mm=round(st.depth_mm, 4), bend_mm=round(st.bend_mm, 4), snapped=bool(st.snapped))
         if mt.lead_in is not None:           # the bolt's offset from the hole's axis where it coupled
-            out.update(offset_mm=round(mt.lead_in["offset_mm"], 3), missed=mt.lead_in["missed"])
+            out.update(offset_mm=round(mt.lead_in["offset_mm"], 3), missed=mt.lead_in["missed"],
+                       tilt_deg=round(mt.handle.spec.tilt_deg, 2))
         if math.isfinite(mt.grip_nm):
             out["slip_deg"] = round(mt.slip_deg, 3)
         return out
