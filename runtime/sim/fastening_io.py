@@ -26,6 +26,7 @@ from runtime.cell import CellError
 
 class FasteningIO:
     def __init__(self, backend, kind: str, part: str, host_side: str | None = None):
+        self._fk = None                  # (encoder angles, their FK): the last one asked
         self._backend = backend
         sim = self.sim = backend.sim
         cell = sim.cell
@@ -67,8 +68,12 @@ class FasteningIO:
 
     # ------------------------------------------------------------ the controller's view
     def _tip_b(self, T_P_W, joints=None) -> np.ndarray:
-        q = self.sim.arm_joints_deg() if joints is None else joints
-        return np.asarray(self.sim.robot.forward(q)) @ T_P_W
+        q = np.asarray(self.sim.arm_joints_deg() if joints is None else joints, dtype=float)
+        # a cycle asks the same encoder angles' FK several times (depth, turn, the record): once
+        key = q.tobytes()
+        if self._fk is None or self._fk[0] != key:
+            self._fk = (key, np.asarray(self.sim.robot.forward(q)))
+        return self._fk[1] @ T_P_W
 
     def tip_in_host(self, joints=None) -> np.ndarray:
         return self._B_H @ self._tip_b(self.T_P_W, joints)

@@ -189,6 +189,7 @@ class Mounts:
             mt.ids = dict(body=body, subtree=sub, geoms=geoms, contype=m.geom_contype[geoms].copy(),
                           conaffinity=m.geom_conaffinity[geoms].copy(),
                           couple=m.equality(f"{mt.prefix}_couple").id, lock=m.equality(f"{mt.prefix}_lock").id,
+                          at=m.body(f"{mt.prefix}_at").id,
                           q=[m.jnt_qposadr[m.joint(j).id] for j in mt.joints],
                           v=[m.jnt_dofadr[m.joint(j).id] for j in mt.joints],
                           jnt=[m.joint(j).id for j in mt.joints])
@@ -359,13 +360,14 @@ class Mounts:
         # what the grasp passes on is what the side's frame takes about its axis: the load on the
         # FS6-120A (the true one) about the side's axis (the model's masses are negligible)
         torque = self.axial_torque(mt)
-        R_side = d.xmat[m.body(f"{mt.prefix}_at").id].reshape(3, 3)
+        if abs(torque) <= mt.grip_nm:
+            mt.hand_angle = None          # sticking: the next slip starts from where the hand is then
+            return
+        R_side = d.xmat[mt.ids["at"]].reshape(3, 3)
         hand_x = R_side.T @ d.xmat[sim.compliance.hand_body].reshape(3, 3)[:, 0]
         angle = math.atan2(hand_x[1], hand_x[0])                  # the hand's turn about the side's axis
         turned = _wrap(angle - mt.hand_angle) if mt.hand_angle is not None else 0.0
         mt.hand_angle = angle
-        if abs(torque) <= mt.grip_nm:
-            return
         part_z = d.xmat[part.body].reshape(3, 3)[:, 2]
         # slipping: the part does not follow the hand's turn since the last update (kinetic friction
         # holds it at the grip: a lagging correction alone let the torque wind up 0.2 N·m past it),
