@@ -26,14 +26,21 @@ CASES = [
 ]
 
 
+def run_case(tmp: Path, case):
+    """One of CASES run in a directory of its own under `tmp`."""
+    name, line, parts, host = case
+    d = Path(tmp) / name.split()[0]
+    d.mkdir()
+    cell = cell_with(d, ("thread_length = 30.0", "thread_length = 3.0")) if name.startswith("SCREW") else None
+    return run_task(d, line, parts, plan_cell=cell, host=host)
+
+
 def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
-        for name, line, parts, host in CASES:
-            d = Path(tmp) / name.split()[0]
-            d.mkdir()
-            cell = cell_with(d, ("thread_length = 30.0", "thread_length = 3.0")) if name.startswith("SCREW") else None
+        for case in CASES:
+            name = case[0]
             c0, w0 = time.process_time(), time.perf_counter()
-            run = run_task(d, line, parts, plan_cell=cell, host=host)
+            run = run_case(Path(tmp), case)
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0
             r = run.result
             print(f"{name:20s} {r.robstate:8s} {r.time_s:6.2f} s of cell time in {cpu:6.2f} s CPU "

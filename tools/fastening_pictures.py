@@ -22,8 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from tests.fastening_speed import CASES  # noqa: E402
-from tests.fastening_util import cell_with, run_task  # noqa: E402
+from tests.fastening_speed import CASES, run_case  # noqa: E402
 
 DOCS = ROOT / "docs"
 
@@ -59,11 +58,9 @@ def _draw(name: str, run) -> plt.Figure:
 
 def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
-        for name, line, parts, host in CASES:
-            d = Path(tmp) / name.split()[0]
-            d.mkdir()
-            cell = cell_with(d, ("thread_length = 30.0", "thread_length = 3.0")) if name.startswith("SCREW") else None
-            run = run_task(d, line, parts, plan_cell=cell, host=host)
+        for case in CASES:
+            name, line = case[0], case[1]
+            run = run_case(Path(tmp), case)
             out = DOCS / f"fastening-{name.split()[0].lower().replace('_', '-')}.png"
             _draw(name, run).savefig(out)
             print(f"{out.relative_to(ROOT)}: {line}  -> {run.result.robstate}")
