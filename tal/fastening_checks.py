@@ -77,14 +77,13 @@ def grip_torque(cell: CellModel, spec, obj: str, held: Side, asm: Side, params: 
     (by default a threaded verb's tightening torque, else the cell's torque limit)."""
     if cell.grip_force_n <= 0:
         return []
-    from runtime.sim.contacts.mount import grip_torque_nm
+    from runtime.sim.contacts.mount import grip_torque_nm, jaw_friction
     carried = grip_torque_nm(cell, obj)
     torque = float(params.get("TORQTHR", cell.defaults.screw_torque_nm if spec.threaded
                               else cell.defaults.torque_limit_nm))
     if torque <= carried:
         return []
-    o = cell.objects[obj]
     return [Diagnostic(f"the grasp cannot carry TORQTHR {torque:g} N·m: {obj} slips in the fingers beyond "
-                       f"2·μ·F_grip·r = {carried:.3f} N·m (μ {o.friction:g}, grip_force "
+                       f"2·μ·F_grip·r = {carried:.3f} N·m (μ {jaw_friction(cell, obj):g} of the pads, grip_force "
                        f"{cell.grip_force_n:g} N)", cs.get("TORQTHR", span),
                        "a lower TORQTHR, or a stronger gripper ([gripper] grip_force in the cell model)")]

@@ -102,12 +102,18 @@ def test_screw_runs_down_in_strokes_and_tightens_to_iso_16047(tmp_path):
     assert lead == pytest.approx(1.5, rel=0.02)
 
 
-def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
+def _short_screw_in_a_real_cell(tmp_path, real_edit: tuple[str, str]):
+    """SCREW of the 3 mm thread planned on the thesis cell, run in a real cell that differs by `real_edit`."""
     plan_cell = cell_with(tmp_path, SHORT_BOLT)
     (tmp_path / "real").mkdir()
-    real = cell_with(tmp_path / "real", SHORT_BOLT, ("thread_pitch = 1.5\njoint_stiffness", "thread_pitch = 1.25\njoint_stiffness"))
-    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
-                   ["BOLT"], plan_cell=plan_cell, run_cell=real)
+    real = cell_with(tmp_path / "real", SHORT_BOLT, real_edit)
+    return run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                    ["BOLT"], plan_cell=plan_cell, run_cell=real)
+
+
+def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
+    run = _short_screw_in_a_real_cell(tmp_path, ("thread_pitch = 1.5\njoint_stiffness",
+                                                 "thread_pitch = 1.25\njoint_stiffness"))
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "no_engagement"), r.detail
     assert not any(c["model"].get("engaged") for c in run.cycles())
@@ -117,11 +123,24 @@ def test_screw_with_a_wrong_pitch_in_the_cell_spins_without_engaging(tmp_path):
     assert "BOLT" in run.recovery.released or "BOLT" in run.recovery.left
 
 
+def test_a_bolt_gripped_askew_cross_threads_and_stops_short_of_its_depth(tmp_path):
+    # 3° off the hole's axis in the fingers (the thread tolerates ~2°, thread.py): the flanks gall, the
+    # torque reaches TORQTHR before the depth window; the tilt is the one the bolt really has at the mouth
+    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                   ["BOLT"], plan_cell=cell_with(tmp_path, SHORT_BOLT), grasp_tilt_deg=3.0)
+    r = run.result
+    assert (r.robstate, r.failure) == ("MATFAIL", "cross_thread"), r.detail
+    assert any(c["model"]["engaged"] for c in run.cycles("screw"))          # it caught, then jammed
+    assert run.cycles("screw")[-1]["model"]["advance_mm"] < 3.0 - 0.5       # short of the seat
+    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) <= 0.8 * 1.15   # never beyond TORQTHR
+    _safe(run)
+
+
 def test_a_grasp_that_cannot_carry_torqthr_is_a_check_error(tmp_path):
     cell = cell_with(tmp_path, ("grip_force = 350.0", "grip_force = 100.0"))
     comp = compile_text("SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 30 mm\n",
                         "t.tal", cell=cell)
-    assert not comp.ok and "2·μ·F_grip·r = 0.300 N·m" in comp.report()
+    assert not comp.ok and "2·μ·F_grip·r = 0.500 N·m (μ 0.5 of the pads" in comp.report()   # 2·0.5·100 N·5 mm
     assert compile_text("SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED\n", "t.tal", cell=load_cell(str(THESIS))).ok   # 1 N·m default
 
 
@@ -188,8 +207,6 @@ def test_push_twist_locks_and_holds_against_the_pull_check(tmp_path):
     assert 25.0 < stop["model"]["angle_deg"] < 35.0                      # the end wall at the slot's 30°
 
 
-@pytest.mark.xfail(strict=True, reason="open since the compliant grasp (issue 10) was merged with the fastening "
-                   "verbs (issue 11): the twist's torque overshoots TORQTHR by 40 % at the early stop")
 def test_push_twist_with_the_wrong_angle_ends_early_stop(tmp_path):
     run = run_task(tmp_path, TWIST + " ANGLE.EQ. 60 deg", ["CAP1"])
     r = run.result
@@ -207,19 +224,14 @@ def test_same_seed_same_result(tmp_path):
     assert math.isfinite(a.depth_mm)
 
 
-@pytest.mark.xfail(strict=True, reason="open since the compliant grasp (issue 10) was merged with the fastening "
-                   "verbs (issue 11): a 100 N grasp no longer slips at 0.3 N·m about the bolt's axis")
 def test_a_grasp_weaker_in_the_real_cell_slips_and_ends_grasp_slip(tmp_path):
-    # planned for the 300 N gripper; the real one closes with 100 N: it carries 0.3 N·m, not 0.8
-    plan_cell = cell_with(tmp_path, SHORT_BOLT)
-    (tmp_path / "real").mkdir()
-    real = cell_with(tmp_path / "real", SHORT_BOLT, ("grip_force = 350.0", "grip_force = 100.0"))
-    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
-                   ["BOLT"], plan_cell=plan_cell, run_cell=real)
+    # planned for the 350 N gripper; the real one closes with 100 N: it carries 0.5 N·m, not 0.8
+    run = _short_screw_in_a_real_cell(tmp_path, ("grip_force = 350.0", "grip_force = 100.0"))
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "grasp_slip"), r.detail
-    # about the bolt's axis: what the fingers carry (0.3 N·m), never TORQTHR (the result's peak torque is
-    # also |M| at the sensor, where the 5 N push 68 mm off its axis makes 0.39 N·m)
-    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) < 0.3 * 1.1
-    assert run.cycles()[-1]["model"]["slip_deg"] > 5.0           # the part lagged the wrist
+    # about the bolt's axis: what the fingers carry (2·μ·F·r with the pads' μ 0.5: 0.5 N·m), never TORQTHR
+    # (the result's peak torque is also |M| at the sensor, where the 5 N push 68 mm off its axis makes 0.39 N·m)
+    assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) < 0.5 * 1.1
+    # the part lagged the wrist (0 without a slip; the 20° window also winds up the roll servo and the clamp)
+    assert run.cycles()[-1]["model"]["slip_deg"] > 2.0
     _safe(run)

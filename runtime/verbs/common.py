@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -53,6 +53,24 @@ def cycle(ex, s: Session, phase: str, **extra) -> np.ndarray:
     ex._cycle(phase, w, depth=round(io.depth_mm(), 4), axial_n=round(-float(w[2]), 3),
               axis_torque_nm=round(-float(w[5]), 4), turn_deg=round(io.turn_deg(), 3), model=io.state(), **extra)
     return w
+
+
+@dataclass
+class Start:
+    """What a verb's guarded motion opens with: its session, the IO re-targeted where the arm is,
+    the deadline of its TOUT and the step of one cycle at the primitive's speed."""
+    s: Session
+    io: FasteningIO
+    spec: Any                   # the model's spec: PressFitSpec | SnapSpec | BayonetSpec | ThreadSpec
+    t_end: float
+    step_mm: float
+
+
+def begin(ex, kind: str, prim) -> Start:
+    s = session(ex, kind)
+    s.io.retarget()
+    speed = getattr(prim, "speed_mm_s", 0.0) or 0.0
+    return Start(s, s.io, s.io.spec, deadline(ex, prim.timeout_s), max(speed * ex.cell.cycle_s, 1e-4))
 
 
 def deadline(ex, timeout_s: float) -> float:

@@ -31,11 +31,8 @@ FEED_MM_PER_N = 0.005       # the axial admittance while twisting (the arm meets
 
 
 def seat(ex, prim, r) -> None:
-    s = common.session(ex, "push_twist")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
-    step = max(prim.speed_mm_s * ex.cell.cycle_s, 1e-4)
+    b = common.begin(ex, "push_twist", prim)
+    s, io, spec, t_end, step = b.s, b.io, b.spec, b.t_end, b.step_mm
     push = 0.0
     while True:
         io.move(dz_mm=-common.step_toward(step, push, prim.force_n))
@@ -53,10 +50,8 @@ def seat(ex, prim, r) -> None:
 
 
 def twist(ex, prim, r) -> None:
-    s = common.session(ex, "push_twist")
-    io, spec = s.io, s.io.spec
-    io.retarget()
-    t_end = common.deadline(ex, prim.timeout_s)
+    b = common.begin(ex, "push_twist", prim)
+    s, io, spec, t_end = b.s, b.io, b.spec, b.t_end
     hold = 0.5 * prim.push_force_n                       # half the push while twisting
     a0 = io.turn_deg()
     turned, torque = 0.0, 0.0
@@ -85,13 +80,18 @@ def twist(ex, prim, r) -> None:
 
 
 def _untwist(ex, s, turned: float) -> None:
-    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it."""
+    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it.
+    It pushes as the seat did (the spring beaten): at the end wall the spring would otherwise lift
+    the lugs into the detent notch, whose side wall stops the turn back, met at the twist's speed
+    (0.70 N·m against TORQTHR 0.5 in one cycle when it turned back with the push let off)."""
     io = s.io
     io.retarget()
     back = TWIST_DPS * ex.cell.cycle_s
     a0 = io.turn_deg()
+    hold = s.notes.get("push_n", 0.0)
+    w = io.wrench()
     while a0 - io.turn_deg() < turned - ANGLE_TOL_DEG:
-        io.move(dturn_deg=-back)
+        io.move(dz_mm=-FEED_MM_PER_N * (hold - -float(w[2])), dturn_deg=-back)
         w = common.cycle(ex, s, "untwist")
         if -float(w[5]) > CHECK_TORQUE_NM:
             return

@@ -28,6 +28,7 @@ slot depth with every end with lugs, a grooved end with every hole with hooks.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -47,19 +48,27 @@ COUPLE_SOLIMP = (0.9999, 0.9999, 1e-4, 0.5, 2.0)
 UPDATE_EVERY = 4            # physics steps (2 ms at the cell's 0.5 ms step) between the models' updates
 EXIT_M = 1e-3               # a part drawn this far back out of its side (or above where it coupled) leaves the model
 MOVING_ARMATURE = 1e-2       # kg on its slide: the arm's own inertia drives it, not an assumed one
+SLIP_TWIST_NM_RAD = 100.0    # the wrist roll servo's stiffness (runtime/robots/sir1.toml): see _slip
+
+
+def jaw_friction(cell, part: str) -> float:
+    """μ between the jaws and the part: the pads' ([gripper] pad_friction, what compliance.py's
+    slip moments use too) when the cell model describes them, else the part's own friction."""
+    g = getattr(cell, "gripper", None)
+    return float(g.pad_friction) if g is not None else float(cell.objects[part].friction)
 
 Handle = TH.ScrewThread | PR.PressFit | SN.Snap | BY.Bayonet   # one per kind, in that order
 
 
 def grip_torque_nm(cell, part: str) -> float:
-    """What the grasp carries about the part's axis: 2·μ·F_grip·r (two jaws, μ of the part,
-    r its radius at the jaws), or inf when the cell model gives no grip force."""
+    """What the grasp carries about the part's axis: 2·μ·F_grip·r (two jaws, μ = jaw_friction,
+    r the part's radius at the jaws), or inf when the cell model gives no grip force."""
     grip = float(getattr(cell, "grip_force_n", 0.0) or 0.0)
     o = cell.objects[part]
     if grip <= 0.0:
         return math.inf
     r = (o.diameter_mm if o.shape == "cylinder" else min(o.size_mm[0], o.size_mm[1])) / 2.0
-    return 2.0 * o.friction * grip * r * MM
+    return 2.0 * jaw_friction(cell, part) * grip * r * MM
 
 
 @dataclass
@@ -79,6 +88,8 @@ class Mount:
     couple_q: float = 0.0        # the slide where it coupled (m)
     slip_deg: float = 0.0        # how far the part has slipped in the grasp
     grip_nm: float = math.inf
+    hand_angle: float | None = None   # the hand's turn about the side's axis at the last slip update
+    lead_in: dict | None = None  # a bolt's lateral offset at the mouth, taken up by the chamfer (see _lead_in)
 
     @property
     def spec(self) -> TH.ThreadSpec | PR.PressFitSpec | SN.SnapSpec | BY.BayonetSpec:
@@ -182,6 +193,7 @@ class Mounts:
             mt.ids = dict(body=body, subtree=sub, geoms=geoms, contype=m.geom_contype[geoms].copy(),
                           conaffinity=m.geom_conaffinity[geoms].copy(),
                           couple=m.equality(f"{mt.prefix}_couple").id, lock=m.equality(f"{mt.prefix}_lock").id,
+                          at=m.body(f"{mt.prefix}_at").id,
                           q=[m.jnt_qposadr[m.joint(j).id] for j in mt.joints],
                           v=[m.jnt_dofadr[m.joint(j).id] for j in mt.joints],
                           jnt=[m.joint(j).id for j in mt.joints])
@@ -195,6 +207,7 @@ class Mounts:
             mt.ids["p_S"], mt.ids["z_S"] = T_at[:3, 3], T_at[:3, 2]
             if mt.kind == "screw":
                 mt.ids["range"] = m.jnt_range[mt.ids["jnt"][0]].copy()
+                mt.ids["spec"] = mt.handle.spec
         self.reset()
 
     def find(self, kind: str, part_side: str, host_side: str) -> Mount | None:
@@ -212,9 +225,11 @@ class Mounts:
             m.eq_data[mt.ids["lock"], 0] = 0.0
             m.geom_contype[mt.ids["geoms"]] = 0
             m.geom_conaffinity[mt.ids["geoms"]] = 0
+            mt.lead_in = mt.hand_angle = None
             th = mt.handle
             if isinstance(th, TH.ScrewThread):
-                th.engaged = th.stripped = False
+                th.spec = mt.ids["spec"]
+                th.engaged = th.stripped = th.missed = False
                 th._gall_turns0 = None
                 d.eq_active[th.ids["thread"]] = 0
                 d.eq_active[th.ids["rest"]] = 0
@@ -248,11 +263,17 @@ class Mounts:
             # the bolt's tip rests on the first flank at the mouth until the thread catches
             hi = max(depth, 0.0)
             m.jnt_range[mt.ids["jnt"][0]] = [mt.ids["range"][0], hi]
+            # a bolt entering tilted cross-threads (thread.py's galling): the tilt it really has now
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, -float(rel[2, 2])))))
+            mt.handle.spec = dataclasses.replace(mt.ids["spec"], tilt_deg=tilt)
         mujoco.mj_forward(m, d)
         # weld the part to the moving body where both are now
         T_mov = _world(d, mt.ids["body"])
         T_part = _world(d, part.body)
         r = G.inverse(T_mov) @ T_part
+        if isinstance(mt.handle, TH.ScrewThread):
+            mt.lead_in = _lead_in(self.cell, mt, rel, r)
+            mt.handle.missed = mt.lead_in["missed"]
         eq = mt.ids["couple"]
         m.eq_data[eq, 0:3] = 0.0
         m.eq_data[eq, 3:6] = r[:3, 3]
@@ -262,7 +283,7 @@ class Mounts:
         for g in part.geoms:              # the model is the contact now
             m.geom_contype[g] = 0
             m.geom_conaffinity[g] = 0
-        mt.coupled, mt.entered, mt.couple_q = True, False, float(d.qpos[qs[0]])
+        mt.coupled, mt.entered, mt.couple_q, mt.hand_angle = True, False, float(d.qpos[qs[0]]), None
         self.active.append(mt)
         mujoco.mj_forward(m, d)
 
@@ -296,6 +317,8 @@ class Mounts:
                     continue
             th = mt.handle
             if isinstance(th, TH.ScrewThread):
+                if mt.lead_in is not None and not th.engaged:
+                    self._enter(mt, m, d, q)
                 was = th.engaged
                 th.update(m, d)
                 if th.engaged and not was:             # caught: the head's seat is the stop now
@@ -306,24 +329,61 @@ class Mounts:
             if len(mt.ids["q"]) > 1 and math.isfinite(mt.grip_nm):
                 self._slip(mt, m, d)
 
+    def _enter(self, mt: Mount, m, d, q: float) -> None:
+        """The bolt's tip through the mouth's 45° chamfer: within the lead-in (the hole's chamfer, the
+        bolt end's and the thread's radial clearance) the chamfers push it onto the hole's axis over the chamfer's depth (the weld's
+        lateral offset is taken up, the grasp's compliance and the arm give way and the sensor reads
+        the push); beyond it the tip lands on the face beside the mouth: the thread never catches and
+        the bolt spins there (no_engagement). Without this the bolt was welded to the thread's hinge at its offset and,
+        turned about the hole's axis, swung the part (and the hand) round a circle of that radius."""
+        li = mt.lead_in
+        assert li is not None              # _enter runs only on a coupled bolt (update checks)
+        if li["missed"]:
+            # the tip on the face beside the mouth: the thread cannot catch; the model still bears it
+            # along the axis and turns with it, but across the axis it goes where the hand takes it
+            # (the weld's anchor follows it there: sliding on the face, its friction neglected)
+            r = G.inverse(_world(d, mt.ids["body"])) @ _world(d, self.sim._object(mt.part).body)
+            m.eq_data[mt.ids["couple"], 3:5] = r[:2, 3]
+            return
+        f = min(1.0, max(0.0, (q + li["chamfer_m"]) / li["chamfer_m"])) if li["chamfer_m"] > 0 else float(q >= 0)
+        if f != li["f"]:
+            li["f"] = f
+            m.eq_data[mt.ids["couple"], 3:6] = li["r0"] - f * li["shift"]
+
     def _slip(self, mt: Mount, m, d) -> None:
-        """The grasp carries at most grip_nm about the part's axis: beyond, re-anchor it where the part is."""
+        """The grasp carries at most grip_nm about the part's axis: beyond, the part turns in the fingers.
+        A Coulomb slip: the weld's anchor is turned about the part's own axis by the excess over the
+        stiffness of what twists it (the wrist roll's servo), and does not follow the hand's turn
+        while it slips.
+        The weld itself is near-rigid since the grasp hangs from the compliance chain's light hand
+        (compliance.py): re-anchoring it where the part already is, as before, no longer slipped."""
         sim = self.sim
         part = sim._object(mt.part)
         if part.state != "held":
+            mt.hand_angle = None          # let go: the next grasp starts afresh
             return
         # what the grasp passes on is what the side's frame takes about its axis: the load on the
         # FS6-120A (the true one) about the side's axis (the model's masses are negligible)
         torque = self.axial_torque(mt)
         if abs(torque) <= mt.grip_nm:
+            mt.hand_angle = None          # sticking: the next slip starts from where the hand is then
             return
-        # the weld's twist is a linear spring: move its anchor toward where the part is by the share of
-        # the torque beyond the grip, so that it passes on just what the friction carries (kinetic slip);
-        # the turn only: the grip still holds the part along and across its axis
-        rel = G.inverse(_world(d, sim.compliance.hand_body)) @ _world(d, part.body)   # the weld's body
-        before = m.eq_data[part.weld, 6:10].copy()
-        m.eq_data[part.weld, 6:10] = _slerp(before, _quat(rel[:3, :3]), 1.0 - mt.grip_nm / abs(torque))
-        mt.slip_deg += _angle_between(before, m.eq_data[part.weld, 6:10])
+        R_side = d.xmat[mt.ids["at"]].reshape(3, 3)
+        hand_x = R_side.T @ d.xmat[sim.compliance.hand_body].reshape(3, 3)[:, 0]
+        angle = math.atan2(hand_x[1], hand_x[0])                  # the hand's turn about the side's axis
+        turned = _wrap(angle - mt.hand_angle) if mt.hand_angle is not None else 0.0
+        mt.hand_angle = angle
+        part_z = d.xmat[part.body].reshape(3, 3)[:, 2]
+        # slipping: the part does not follow the hand's turn since the last update (kinetic friction
+        # holds it at the grip: a lagging correction alone let the torque wind up 0.2 N·m past it),
+        # and the excess is let off; the host turns it back against the wrist, so it turns that way
+        dphi = -math.copysign(1.0, float(R_side[:, 2] @ part_z)) * (
+            turned + math.copysign(1.0, torque) * (abs(torque) - mt.grip_nm) / SLIP_TWIST_NM_RAD)
+        q = np.zeros(4)
+        mujoco.mju_mulQuat(q, m.eq_data[part.weld, 6:10].copy(), np.array([math.cos(dphi / 2), 0.0, 0.0,
+                                                                             math.sin(dphi / 2)]))
+        m.eq_data[part.weld, 6:10] = q
+        mt.slip_deg += abs(math.degrees(dphi))
 
     def axial_torque(self, mt: Mount) -> float:
         """The true load's moment about the side's axis (N·m, + about z out of the side)."""
@@ -350,9 +410,25 @@ class Mounts:
         else:
             st = th.read(self.sim.model, d)
             out.update(advance_mm=round(st.depth_mm, 4), bend_mm=round(st.bend_mm, 4), snapped=bool(st.snapped))
+        if mt.lead_in is not None and isinstance(mt.handle, TH.ScrewThread):   # the bolt's offset from the
+            out.update(offset_mm=round(mt.lead_in["offset_mm"], 3), missed=mt.lead_in["missed"],  # axis where it coupled
+                       tilt_deg=round(mt.handle.spec.tilt_deg, 2))
         if math.isfinite(mt.grip_nm):
             out["slip_deg"] = round(mt.slip_deg, 3)
         return out
+
+
+def _lead_in(cell, mt: Mount, rel: np.ndarray, weld: np.ndarray) -> dict:
+    """What the chamfer does with the bolt's lateral offset: `rel` is its end in the side's frame, `weld`
+    the part in the model's body (whose axes are the side's at coupling: the hinge at zero)."""
+    hole, end = cell.sides[mt.host_side], cell.sides[mt.part_side]
+    offset = np.array([rel[0, 3], rel[1, 3], 0.0])              # m, in the side's frame = the body's
+    # the lead-in: the hole's chamfer, the bolt end's own (ISO 4753) and the radial clearance
+    capture = (hole.chamfer_mm + end.param("tip_chamfer", 0.0)
+               + max(0.0, hole.diameter_mm - end.diameter_mm) / 2.0) * MM
+    return dict(r0=weld[:3, 3].copy(), shift=offset, chamfer_m=hole.chamfer_mm * MM, f=0.0,
+                offset_mm=float(np.linalg.norm(offset)) / MM, capture_mm=capture / MM,
+                missed=bool(np.linalg.norm(offset) > capture))
 
 
 def _under(m, b: int, top: int) -> bool:
@@ -370,6 +446,10 @@ def _world(d, body: int) -> np.ndarray:
     return t
 
 
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _slerp(q1, q2, f: float) -> np.ndarray:
