@@ -562,10 +562,8 @@ def _conditions(text: str, f: "SimTrialFactory") -> dict:
         raise ValueError(f"a loop of {rate:g} Hz is faster than the sensor's {cell.sensor.rate_hz:g} Hz data rate")
     if f.rate_hz and f.rate_hz > lines["bound_hz"] + 1e-9:
         ideal.append(f"loop {rate:g} Hz above what the cell's lines allow ({lines['bound_hz']:.1f} Hz)")
-    noise, drift, unit = cell.sensor.noise_counts, cell.sensor.drift_counts, "counts"
-    if cell.sensor.kind == "ur5e-ft":     # runtime.sim.fs6.UR5eFT: noise in multiples of its precision
-        noise, unit = 1.0, (f"x the datasheet's precision ({cell.sensor.force_precision_n:g} N, "
-                            f"{cell.sensor.torque_precision_nm:g} N·m) as 1σ")
+    from runtime.sim.fs6 import real_noise
+    noise, drift, unit = real_noise(cell.sensor)
     if f.ideal_sensor:
         ideal.append("noise-free sensor (no noise, no drift)")
         noise = drift = 0.0

@@ -77,7 +77,8 @@ def main(args) -> int:
     except (CellError, ImportError) as exc:
         print(f"tal repl: {open_failure(args, exc)}", file=sys.stderr)
         return 1
-    repl = Repl(session, describe_backend=f", seed {args.seed}" if args.backend == "sim" else "")
+    repl = Repl(session, describe_backend=(f", seed {args.seed}" + (", IDEALISED: noise-free sensor" if args.ideal_sensor else "")
+                                                 if args.backend == "sim" else ""))
     from runtime import interrupts
     # SIGTERM as Ctrl-C: after the current MOVE; at a terminal prompt_toolkit keeps its own SIGINT
     previous = interrupts.install(sigint=not interactive)

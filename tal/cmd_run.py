@@ -70,6 +70,9 @@ def add_backend_arguments(parser):
                         help="serial backend: the conveyor's REQ/GNT line (default: DIR/present beside "
                              "an emulator's DIR/sir1, else the cell model's nominal poses)")
     parser.add_argument("--seed", type=int, default=0, help="simulator seed (same seed, same results)")
+    parser.add_argument("--ideal-sensor", action="store_true",
+                        help="IDEALISED, simulator only: a noise-free, drift-free force sensor (by default the "
+                             "sensor has the cell model's noise and drift)")
     parser.add_argument("--strategy", metavar="NAME",
                         help="force-control strategy for insertions that do not name one (thesis, admittance)")
 
@@ -84,7 +87,9 @@ def make_backend(args, model):
         if args.arm or args.sensor or args.presenter:
             raise UsageError("--arm, --sensor and --presenter are for --backend serial")
         from runtime.sim.backend import SimBackend
-        return SimBackend(model, seed=args.seed)
+        return SimBackend(model, seed=args.seed, ideal_sensor=args.ideal_sensor)
+    if args.ideal_sensor:
+        raise UsageError("--ideal-sensor is for --backend sim: a real sensor's noise cannot be switched off")
     if not (args.arm and args.sensor):
         raise UsageError("--backend serial needs --arm URL and --sensor URL")
     from runtime.devices.backend import SerialBackend
@@ -190,6 +195,9 @@ def _main(args, comp, trace_path, plot_out) -> int:
     for w in getattr(backend, "warnings", ()):        # what the cell does differently from its model
         print(f"tal run: warning: {w}", file=sys.stderr)
         trace.write(t=0.0, line=0, prim="", event="warning", message=w)
+    for what in getattr(backend, "idealised", ()):     # conditions better than the cell's, asked for
+        print(f"tal run: IDEALISED: {what}", file=sys.stderr)
+        trace.write(t=0.0, line=0, prim="", event="idealised", message=what)
     recorder = _recorder(backend, trace) if args.render else None
     previous = interrupts.install()
     try:
@@ -216,6 +224,7 @@ def _json(args, backend, res, faults) -> dict:
     from runtime.scheduler import Status
     recovery = res.last_recovery
     return {"ok": res.ok, "backend": backend.name, "seed": args.seed,
+            "idealised": list(getattr(backend, "idealised", ())),
             "tasks": [r.to_dict() for r in res.steps],        # each task's last try
             "not_run": [{"line": o.line, "source": o.source} for o in res.outcomes
                         if o.status in (Status.NOT_RUN, Status.SKIPPED)],

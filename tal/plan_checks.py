@@ -126,22 +126,26 @@ def _moment_stop(step: P.Step, task: Task) -> list[Diagnostic]:
 def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """Insertion thresholds (Whitney's, from the cell's angular_error, or the instruction's) that the
     sensor's 1σ noise crosses by itself: the strategy would take noise for contact."""
+    from runtime.sim.fs6 import host_average
     s = cell.sensor
     if s.force_precision_n is None or s.torque_precision_nm is None:
         return []
+    n = host_average(s)                   # the host's mean of n readings: σ / √n
+    sf, sm = s.force_precision_n / n ** 0.5, s.torque_precision_nm / n ** 0.5
     out = []
     for prim in step.primitives:
         if type(prim) is not P.Insert:
             continue
         low = [f"{name} {value:g} {unit}" for name, value, unit, sigma in (
-            ("Fz_th2", prim.fz_th2_n, "N", s.force_precision_n),
-            ("Fx", prim.fx_th_n, "N", s.force_precision_n), ("Fy", prim.fy_th_n, "N", s.force_precision_n),
-            ("Mx", prim.mx_th_nm, "N·m", s.torque_precision_nm), ("My", prim.my_th_nm, "N·m", s.torque_precision_nm))
+            ("Fz_th2", prim.fz_th2_n, "N", sf),
+            ("Fx", prim.fx_th_n, "N", sf), ("Fy", prim.fy_th_n, "N", sf),
+            ("Mx", prim.mx_th_nm, "N·m", sm), ("My", prim.my_th_nm, "N·m", sm))
             if value < sigma]
         if low:
             out.append(Diagnostic(
                 f"the insertion's thresholds {', '.join(low)} are below the {s.kind} sensor's precision "
-                f"({s.force_precision_n:g} N, {s.torque_precision_nm:g} N·m, its 1σ noise): "
+                f"as the host reads it ({sf:.2g} N, {sm:.2g} N·m 1σ: {s.force_precision_n:g} N, "
+                f"{s.torque_precision_nm:g} N·m per reading, the mean of {n}): "
                 "the strategy would correct on noise",
                 _span(task, "FORCETHR"), "a sensor with less noise, or a part whose forces are larger",
                 severity="warning"))

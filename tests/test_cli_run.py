@@ -32,7 +32,7 @@ def removal_runs(tmp_path_factory):
 
 def test_run_succeeds_and_reports_each_task(removal_runs):
     code, data, trace = removal_runs[0]
-    assert code == 0 and data["ok"] and data["backend"] == "sim"
+    assert code == 0 and data["ok"] and data["backend"] == "sim" and data["idealised"] == []   # the real sensor
     (task,) = data["tasks"]
     assert task["robstate"] == "ASMFREE" and task["line"] == 3 and task["time_s"] > 0
     assert set(task) >= {"robstate", "time_s", "depth_mm", "peak_force_n", "peak_torque_nm", "corrections", "wall_s"}

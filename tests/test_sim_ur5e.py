@@ -51,15 +51,16 @@ def test_the_executor_hands_the_backend_the_plans_full_pose():
 
 
 def test_thresholds_below_the_ur5e_sensors_noise_are_a_warning():
-    """Whitney's thresholds for PEG3 (2.07 N, 0.015 N·m) are under the UR5e sensor's 3.5 N, 0.2 N·m
-    of noise; under the FS6-120A's 0.1 N resolution they are fine."""
+    """Whitney's moment thresholds for PEG3 (0.015 N·m) are under the UR5e sensor's 0.2 N·m of noise
+    even as the host's mean of 25 readings (0.04 N·m), its force thresholds (2.07 N) are not (0.7 N);
+    under the FS6-120A's 0.1 N resolution they are fine."""
     for cell, warned in (("thesis_ur5e", True), ("thesis", False)):
         comp = compile_text(f'CELL "cells/{cell}.toml"\n{PEG3}\n', str(ROOT / "programs" / "x.tal"))
         assert comp.ok
         noise = [d for d in comp.diagnostics if "below the ur5e-ft sensor's precision" in d.message]
         assert bool(noise) == warned, [d.message for d in comp.diagnostics]
         if warned:
-            assert noise[0].severity == "warning" and "Fx 2.071 N" in noise[0].message and noise[0].span.line == 2
+            assert noise[0].severity == "warning" and "Mx 0.015 N·m" in noise[0].message and "Fx" not in noise[0].message and noise[0].span.line == 2
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ from runtime.cell import CellError, Limits, SafetyStop
 from runtime.robots.base import Unreachable
 from runtime.sim.cell import SimCell, SimError
 from runtime.sim.conveyor import SimBelt
+from runtime.sim.fs6 import real_noise
 from runtime.sim.tracking import track_and_grasp
 from runtime.sim.mating_io import SimMatingIO
 from runtime.verbs import fastening_kind
@@ -27,9 +28,16 @@ SETTLE_MAX_S = 1.0
 class SimBackend:
     name = "sim"
 
-    def __init__(self, model, seed: int = 0, sim: SimCell | None = None):
+    def __init__(self, model, seed: int = 0, sim: SimCell | None = None, ideal_sensor: bool = False):
+        """The sensor has the cell model's real noise and drift (seeded by `seed`);
+        `ideal_sensor` (IDEALISED, said in `idealised`) drops both. A `sim` given is used as built."""
         self.model = model
-        self.sim = sim or SimCell.from_cell(model, seed=seed)
+        self.idealised = ["noise-free sensor (no noise, no drift)"] if ideal_sensor and sim is None else []
+        if sim is None:
+            noise, drift, _ = (0.0, 0.0, "") if ideal_sensor else real_noise(model.sensor)
+            sim = SimCell.from_cell(model, seed=seed, sensor_noise_counts=noise)
+            sim.sensor.drift_counts = drift
+        self.sim = sim
         self.robot = self.sim.robot
         self.cycle_s = 1.0 / model.sensor.rate_hz
         self.force_range_n = model.sensor.force_range_n

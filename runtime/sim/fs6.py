@@ -43,6 +43,7 @@ class FS6:
         self.period_s = 1.0 / self.rate_hz
         self.noise_counts = float(noise_counts)      # gauge noise, in resolution counts (σ)
         self._rng = rng if rng is not None else np.random.default_rng(0)
+        self.drift_counts = 0.0      # each RB leaves a bias of up to ± this many counts per channel
         self._raw = np.zeros(6)          # the latest sample, saturated, about the origin
         self._over = False
         self._bias = np.zeros(6)
@@ -71,8 +72,11 @@ class FS6:
 
     # -- the commands of Appendix B ----------------------------------------
     def reset_bias(self) -> None:
-        """RB: the present reading becomes zero."""
+        """RB: the present reading becomes zero, but for the drift the cell model gives
+        (temperature, the fixture settling: what RB does not take out)."""
         self._bias = self._raw.copy()
+        if self.drift_counts:
+            self.drift(self._rng.uniform(-self.drift_counts, self.drift_counts, 6))
 
     def drift(self, counts) -> None:
         """A bias the last RB did not take out (temperature, the fixture
@@ -124,9 +128,22 @@ class UR5eFT(FS6):
     RATE_RANGE_HZ = (1.0, 500.0)     # RTDE publishes at up to 500 Hz
 
     def __init__(self, force_range_n=50.0, torque_range_nm=10.0, force_precision_n=3.5,
-                 torque_precision_nm=0.2, rate_hz=500.0, noise=0.0, rng=None):
+                 torque_precision_nm=0.2, rate_hz=500.0, noise=0.0, rng=None, average=1):
         super().__init__(force_range_n, torque_range_nm, 0.0, 0.0, rate_hz, noise, rng)
         self.sigma = np.array([force_precision_n] * 3 + [torque_precision_nm] * 3, float)
+        self.average = int(average)
+        self._window: list[np.ndarray] = []
+
+    def sample(self, load: np.ndarray, time_s: float) -> None:
+        """A reading as the host uses it: the mean of the last `average` readings (see host_average);
+        the range is flagged on each reading itself."""
+        if time_s < self.sample_time_s:         # the cell was reset: a new run, a new window
+            self._window = []
+        super().sample(load, time_s)
+        if self.average > 1:
+            self._window.append(self._raw)
+            del self._window[:-self.average]
+            self._raw = np.mean(self._window, axis=0)
 
     def _noise(self) -> np.ndarray:
         return self._rng.normal(0.0, 1.0, 6) * self.sigma * self.noise_counts
@@ -135,11 +152,34 @@ class UR5eFT(FS6):
         raise ValueError("the UR5e sensor model has no drift in counts (it has no resolution)")
 
 
+HOST_AVERAGE_S = 0.05    # the UR5e host's moving average of its sensor's readings (see host_average)
+
+
+def host_average(sensor) -> int:
+    """How many readings the host averages: the UR5e's 3.5 N / 0.2 N·m precision (1σ per 500 Hz
+    reading) is above an insertion's thresholds, so the controller takes the mean of the last
+    50 ms (25 readings: σ/5, 0.7 N and 0.04 N·m; a lag of 25 ms, less than one cycle of the
+    SIR-1's 18 Hz loop). The FS6-120A's 0.05 N noise needs none."""
+    if sensor.kind != "ur5e-ft":
+        return 1
+    return max(1, round(HOST_AVERAGE_S * sensor.rate_hz))
+
+
+def real_noise(sensor) -> tuple[float, float, str]:
+    """The noise and drift a cell model's [sensor] really has, as sensor_for and FS6.drift_counts
+    take them: (noise σ, drift ± counts, the noise's unit)."""
+    if sensor.kind == "ur5e-ft":          # UR5eFT: noise in multiples of its precision, no counts to drift
+        return 1.0, 0.0, (f"x the datasheet's precision ({sensor.force_precision_n:g} N, "
+                          f"{sensor.torque_precision_nm:g} N·m) as 1σ")
+    return sensor.noise_counts, sensor.drift_counts, "counts"
+
+
 def sensor_for(sensor, noise: float, rng) -> FS6:
     """The simulated sensor of a cell model's [sensor]: `noise` is FS6-120A counts (σ) for the
     FS6-120A, multiples of the datasheet's precision (σ) for the UR5e's sensor."""
     if sensor.kind == "ur5e-ft":
         return UR5eFT(sensor.force_range_n, sensor.torque_range_nm, sensor.force_precision_n,
-                      sensor.torque_precision_nm, sensor.rate_hz, noise, rng)
+                      sensor.torque_precision_nm, sensor.rate_hz, noise, rng,
+                      average=host_average(sensor) if noise else 1)
     return FS6(sensor.force_range_n, sensor.torque_range_nm, sensor.force_resolution_n,
                sensor.torque_resolution_nm, sensor.rate_hz, noise, rng)
