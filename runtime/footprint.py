@@ -23,8 +23,14 @@ def extent(obj) -> np.ndarray:
 
 
 def _z_interval(obj, pose):
-    half = np.abs(pose[:3, :3]) @ extent(obj)
-    return pose[2, 3] - half[2], pose[2, 3] + half[2]
+    if obj.shape == "cylinder":
+        ex = ey = obj.diameter_mm / 2
+        ez = obj.length_mm / 2
+    else:
+        ex, ey, ez = (v / 2 for v in obj.size_mm)
+    r = pose[2].tolist()                 # floats: this runs per sample of every swept path checked
+    half = abs(r[0]) * ex + abs(r[1]) * ey + abs(r[2]) * ez
+    return r[3] - half, r[3] + half
 
 
 def overlap_mm(a, pose_a: np.ndarray, b, pose_b: np.ndarray) -> float:

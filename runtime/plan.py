@@ -295,6 +295,11 @@ def primitive_text(p: Primitive) -> str:
     return f"L{p.line} {_text_tail(p)}"
 
 
+def text_less_line(p: Primitive) -> str:
+    """The primitive's text without its line: equal for its copies on other lines (kept with it)."""
+    return _text_tail(p)
+
+
 def _text_tail(p: Primitive) -> str:
     d = p.__dict__
     tail = d.get("_text")

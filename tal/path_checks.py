@@ -55,51 +55,106 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
     world = {n: pose for n, pose in world.items() if not getattr(cell.objects[n], "station", "")}
     out: list[Diagnostic] = []
     tool = cell.tool.matrix()
+    standing = _standing_key(world)          # the caches' key of `world`, renewed when it changes
     for step in plan.steps:
-        held, grasp, last, last_why, released = None, None, None, "", None
-        hit_once = False
-        # a removal draws its part out of its host: the held part is in it, not into it
-        leaving = next((cell.sides[p.asm_side].obj for p in step.primitives
-                        if type(p) is P.Mated and p.removed and p.asm_side in cell.sides), None)
-        for prim in step.primitives:
-            kind = type(prim)
-            if kind is P.MoveFree:
-                T = _pose_matrix(prim.pose)
-                if last is not None and not hit_once:
-                    hit = _segment(cell, world, last, T, tool, held, grasp, open_half, step, leaving)
-                    if hit:
-                        span = spans.get(step.line) or Span.point(step.line, 1)
-                        out.append(Diagnostic(
-                            f"the hand's path from the {last_why} pose to the {prim.why} pose runs into "
-                            f"{hit[0]}: {hit[1]}", span,
-                            "plan the parts or the order so that the hand stays clear (a coarse check of the "
-                            "straight path; the arm moves joint-interpolated)"))
-                        hit_once = True
-                last, last_why = T, prim.why or "free"
-            elif kind is P.Grasp:
-                held = prim.obj
-                grasp = cell.objects[prim.obj].grasp.matrix()
-            elif kind is P.Flip:
-                grasp = geometry.FLIP @ grasp if grasp is not None else None
-                last = None                      # the station's own steps are not checked
-            elif kind in (P.Pull, P.Insert) and last is not None:
-                d = np.asarray(getattr(prim, "direction", (0.0, 0.0, -1.0)), float)
-                dist = prim.distance_mm if kind is P.Pull else prim.depth_mm
-                if kind is P.Insert:
-                    d = -cell.side_in_base(prim.hole_side)[:3, 2]
-                last = geometry.translate(*(d / (np.linalg.norm(d) or 1.0) * dist)) @ last
-            elif kind is P.Release:
-                if held is not None and last is not None and grasp is not None:
-                    released = (held, last @ tool @ geometry.inverse(grasp))
-                held = None
-            elif kind is P.Mated:
-                if prim.removed:
-                    world.pop(prim.obj, None)
-                elif step.line in settled:
-                    world[prim.obj] = settled[step.line]
-                elif released is not None and released[0] == prim.obj:
-                    world[prim.obj] = released[1]
+        at_rest = settled.get(step.line)
+        # a program repeats its instructions: the same step on the same standing parts, the same answer
+        key = (id(cell), standing, open_half, tuple(P.text_less_line(p) for p in step.primitives),
+               None if at_rest is None else at_rest.tobytes())
+        memo = _STEPS.get(key)
+        if memo is None:
+            if len(_STEPS) > 20000:
+                _STEPS.clear()
+            # the cell is kept with the answer, so that its id is not reused by another while cached
+            memo = _STEPS[key] = (cell, *_step(cell, world, standing, step, tool, open_half, at_rest))
+        _, hit, changes = memo
+        for name, pose in changes:
+            if pose is None:
+                world.pop(name, None)
+            else:
+                world[name] = pose
+        if changes:
+            standing = _standing_key(world)
+        if hit:
+            span = spans.get(step.line) or Span.point(step.line, 1)
+            out.append(Diagnostic(
+                f"the hand's path from the {hit[0]} pose to the {hit[1]} pose runs into {hit[2]}: {hit[3]}", span,
+                "plan the parts or the order so that the hand stays clear (a coarse check of the "
+                "straight path; the arm moves joint-interpolated)"))
     return out
+
+
+_STEPS: dict = {}           # steps already checked (bounded in path_diagnostics)
+
+
+def _step(cell, world: dict, standing, step, tool, open_half, at_rest):
+    """The first hit of the hand along one step's free paths, (from, to, what, why) or None, and the
+    changes the step makes to the standing parts, [(name, pose or None: taken away)]. `world` is
+    not changed (the caller applies the changes)."""
+    world, changes = dict(world), []
+    held, grasp, part_in_grip, last, last_why, released = None, None, None, None, "", None
+    hit = None
+    picked = step_obj(step)
+    # a removal draws its part out of its host: the held part is in it, not into it
+    leaving = next((cell.sides[p.asm_side].obj for p in step.primitives
+                    if type(p) is P.Mated and p.removed and p.asm_side in cell.sides), None)
+    for prim in step.primitives:
+        kind = type(prim)
+        if kind is P.MoveFree:
+            T = _pose_matrix(prim.pose)
+            if last is not None and hit is None:
+                h = _segment(cell, world, standing, last, T, tool, held, grasp, open_half, picked, leaving)
+                if h:
+                    hit = (last_why, prim.why, h[0], h[1])
+            last, last_why = T, prim.why or "free"
+        elif kind is P.Grasp:
+            held = prim.obj
+            grasp = cell.objects[prim.obj].grasp.matrix()
+            part_in_grip = _inverse(grasp)
+        elif kind is P.Flip:
+            grasp = geometry.FLIP @ grasp if grasp is not None else None
+            part_in_grip = None if grasp is None else geometry.inverse(grasp)
+            last = None                      # the station's own steps are not checked
+        elif kind in (P.Pull, P.Insert) and last is not None:
+            d = np.asarray(getattr(prim, "direction", (0.0, 0.0, -1.0)), float)
+            dist = prim.distance_mm if kind is P.Pull else prim.depth_mm
+            if kind is P.Insert:
+                d = -cell.side_in_base(prim.hole_side)[:3, 2]
+            last = geometry.translate(*(d / (np.linalg.norm(d) or 1.0) * dist)) @ last
+        elif kind is P.Release:
+            if held is not None and last is not None and part_in_grip is not None:
+                released = (held, last @ tool @ part_in_grip)
+            held = None
+        elif kind is P.Mated:
+            change = None
+            if prim.removed:
+                change = (prim.obj, None)
+            elif at_rest is not None:
+                change = (prim.obj, at_rest)
+            elif released is not None and released[0] == prim.obj:
+                change = (prim.obj, released[1])
+            if change:
+                changes.append(change)
+                if change[1] is None:
+                    world.pop(prim.obj, None)
+                else:
+                    world[prim.obj] = change[1]
+                standing = _standing_key(world)
+    return hit, changes
+
+
+def _standing_key(world: dict) -> tuple:
+    return tuple(sorted((n, p.tobytes()) for n, p in world.items()))
+
+
+@functools.lru_cache(maxsize=256)
+def _inverse_of(grasp_bytes: bytes) -> np.ndarray:
+    return geometry.inverse(np.frombuffer(grasp_bytes).reshape(4, 4))
+
+
+def _inverse(t: np.ndarray) -> np.ndarray:
+    """A grasp's inverse, shared (a program grasps the same few parts thousands of times)."""
+    return _inverse_of(t.tobytes())
 
 
 @functools.lru_cache(maxsize=4096)
@@ -111,27 +166,28 @@ def _pose_matrix(pose) -> np.ndarray:
 _SEEN: dict = {}           # segments already checked: a program repeats its moves (bounded below)
 
 
-def _segment(cell, world, A, B, tool, held, grasp, open_half, step, leaving=None):
+def _segment(cell, world, standing, A, B, tool, held, grasp, open_half, picked, leaving=None):
     """(what, why) of the first obstacle the hand meets between wrist poses A and B, or None
-    (remembered: the same cell, path, held part and standing parts give the same answer)."""
-    key = (id(cell), A.tobytes(), B.tobytes(), held, step_obj(step), leaving, open_half,
-           tuple(sorted((n, p.tobytes()) for n, p in world.items())))
-    if key not in _SEEN:
+    (remembered: the same cell, path, held part and standing parts give the same answer;
+    `standing` is _standing_key(world))."""
+    key = (id(cell), A.tobytes(), B.tobytes(), held, picked, leaving, open_half, standing)
+    hit = _SEEN.get(key)
+    if hit is None:
         if len(_SEEN) > 20000:
             _SEEN.clear()
         # the cell is kept with the answer, so that its id is not reused by another while cached
-        _SEEN[key] = (cell, _segment_now(cell, world, A, B, tool, held, grasp, open_half, step, leaving))
-    return _SEEN[key][1]
+        hit = _SEEN[key] = (cell, _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leaving))
+    return hit[1]
 
 
-def _segment_now(cell, world, A, B, tool, held, grasp, open_half, step, leaving=None):
+def _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leaving=None):
     down = np.array([0.0, 0.0, -1.0])
     for T in (A, B):
         if float((T @ tool)[:3, 2] @ down) < 0.99:
             return None                          # the hand does not point down: not checked
     n = max(1, math.ceil(float(np.linalg.norm(B[:3, 3] - A[:3, 3])) / SAMPLE_MM))
     half = jaw_width_mm(cell.objects[held]) / 2 if held else open_half
-    own = {held, step_obj(step)}
+    own = {held, picked}
     ga = A @ tool
     world = _near(cell, world, ga[:3, 3], (B @ tool)[:3, 3], held, grasp, half)
     for i in range(n + 1):

@@ -10,6 +10,8 @@ strategy would act on noise).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from runtime import plan as P
@@ -78,7 +80,9 @@ def _moments(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
         if not force or point is None:
             continue
         d = direction / (np.linalg.norm(direction) or 1.0)
-        arm_mm = float(np.linalg.norm(np.cross(point - origin, d)))
+        r = point - origin               # |r × d| by hand: np.cross cost a 10,000-line check a second
+        arm_mm = math.sqrt((r[1] * d[2] - r[2] * d[1]) ** 2 + (r[2] * d[0] - r[0] * d[2]) ** 2
+                           + (r[0] * d[1] - r[1] * d[0]) ** 2)
         moment = float(np.hypot(force * arm_mm / 1000.0, twist))
         if moment > limit and (worst is None or moment > worst[0]):
             worst = (moment, force, arm_mm, twist, prim)

@@ -42,3 +42,20 @@ def test_the_shipped_examples_pass_the_path_check(root):
     for f in sorted((root / "programs").glob("**/*.tal")):
         comp = compile_file(str(f))
         assert not [d for d in comp.diagnostics if "hand's path" in d.message], f
+
+
+def test_a_repeated_step_is_reported_on_each_line_and_the_memo_follows_the_standing_parts(thesis_cell):
+    """The check remembers steps it has seen (a long program repeats its instructions): the answer
+    must still be given on every line, and must change when what stands in the cell changes."""
+    pin = thesis_cell.object_in_base("LOCPIN1")[:3, 3]
+    z = _pin_top(thesis_cell) - 5.0 + thesis_cell.tool.xyz_mm[2]
+    prims = tuple(P.MoveFree(line=4, pose=(*xyz, *DOWN), speed_mm_s=100.0, why=why)
+                  for xyz, why in (((pin[0], pin[1] - 60.0, z), "transfer"), ((pin[0], pin[1] + 60.0, z), "position")))
+    steps = tuple(P.Step(line=k, source="test", primitives=tuple(P.same_on_line(p, k) for p in prims)) for k in (4, 5))
+    plan = P.Plan("thesis", "", steps=steps)
+    diags = path_diagnostics(thesis_cell, plan, [])
+    assert [d.span.line for d in diags] == [4, 5] and all("LOCPIN1" in d.message for d in diags)
+    world = {o.name: thesis_cell.object_in_base(o.name) for o in thesis_cell.objects.values()
+             if o.location.kind in ("fixed", "assembled") and o.name != "LOCPIN1"}
+    assert path_diagnostics(thesis_cell, plan, [], world=world) == []        # the pin taken out: clear
+    assert len(path_diagnostics(thesis_cell, plan, [])) == 2                 # and back: hit again
