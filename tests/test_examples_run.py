@@ -1,6 +1,8 @@
-"""Every shipped example runs in the simulator on both cells (the thesis's SIR-1 and the UR5e),
-or is refused before anything moves for a reason the README names (on the UR5e's 50 N sensor
-two programs ask for what it cannot measure)."""
+"""Every shipped example runs ASMFREE in the simulator on both cells (the thesis's SIR-1 and the
+UR5e), with the cells' real sensors, or is refused before anything moves for a reason the README
+names: the fastening verbs have no contact models mounted in the UR5e cell yet, FORCE_FIT's 90 N
+is beyond the UR5e sensor's 50 N range and WELD_SOLD's 3 N below its 3.5 N precision. The refusals and the fastest run are in the default
+suite; the other runs are slow-marked."""
 import json
 from pathlib import Path
 
@@ -13,27 +15,35 @@ from tests.cli_util import run_cli, strip_wall
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "programs").glob("*.tal")) + sorted((ROOT / "programs" / "examples").glob("*.tal"))
 CELLS = {"sir1": None, "ur5e": str(ROOT / "programs" / "cells" / "thesis_ur5e.toml")}
-# refused by the sim backend's preflight today; a verb made executable leaves this list
-NOT_SIMULATED: set[str] = set()
+# refused by the sim backend's preflight, per cell; a verb made executable there leaves this list
+NOT_SIMULATED = {"ur5e": {"screw": "SCREW", "peg_retain": "PRESS", "push_twist": "PRESS"}}
 # refused by the check on a cell, with the reason
 REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
+FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
+
+
+def _cases():
+    for program in EXAMPLES:
+        for cell in sorted(CELLS):
+            quick = (program.stem in FAST or program.stem in NOT_SIMULATED.get(cell, {})
+                     or program.stem in REFUSED_AT_CHECK.get(cell, {}))
+            yield pytest.param(program, cell, id=f"{program.stem}-{cell}", marks=() if quick else pytest.mark.slow)
 
 
 def _cell_args(cell: str) -> list[str]:
     return [] if CELLS[cell] is None else ["--cell", CELLS[cell]]
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("cell", sorted(CELLS))
-@pytest.mark.parametrize("program", EXAMPLES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("program, cell", list(_cases()))
 def test_every_example_runs_or_is_refused_before_moving(program, cell, tmp_path, capsys):
     code, out, err = run_cli(["run", str(program), *_cell_args(cell), "--trace", str(tmp_path / "t.jsonl")], capsys)
     refused = REFUSED_AT_CHECK.get(cell, {}).get(program.stem)
+    verb = NOT_SIMULATED.get(cell, {}).get(program.stem)
     if refused:
         assert code == 2 and refused in err, err
-    elif program.stem in NOT_SIMULATED:
-        assert code == 1 and "nothing was run" in err and "cannot be executed on the sim backend" in err, err
+    elif verb:
+        assert code == 1 and "nothing was run" in err and f"{verb} is not executable" in err, err
     else:
         assert code == 0, out + err
         assert "ASMFREE" in out and "MATFAIL" not in out and "OBJFAIL" not in out, out
