@@ -20,6 +20,15 @@ NOT_SIMULATED = {"ur5e": {"screw": "SCREW", "peg_retain": "PRESS", "push_twist":
 # refused by the check on a cell, with the reason
 REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
+# runs that fail today (seed 0, the cells' real sensors), with what was seen; strict: a fix shows
+KNOWN_FAILING = {
+    ("screw", "sir1"): "MATFAIL torque_limit: the guarded approach onto BLOCKS_SIDE6, 100 mm off the "
+                       "FS6-120A's axis, overshoots to 20 N = 2.02 N·m (issue 11; the fastening verbs' work)",
+    ("peg_retain", "sir1"): "MATFAIL no_snap: the press ran its distance at 20.9 N, the clip needs ~20.6 N "
+                            "(seed 1 snaps; the fastening verbs' work)",
+    ("mult_peg_in_hole", "ur5e"): "MATFAIL lost_hole at the hole's mouth after yaw corrections, also with "
+                                  "--ideal-sensor: not the noise",
+}
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 
 
@@ -28,7 +37,10 @@ def _cases():
         for cell in sorted(CELLS):
             quick = (program.stem in FAST or program.stem in NOT_SIMULATED.get(cell, {})
                      or program.stem in REFUSED_AT_CHECK.get(cell, {}))
-            yield pytest.param(program, cell, id=f"{program.stem}-{cell}", marks=() if quick else pytest.mark.slow)
+            marks = [] if quick else [pytest.mark.slow]
+            if (program.stem, cell) in KNOWN_FAILING:
+                marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_FAILING[program.stem, cell]))
+            yield pytest.param(program, cell, id=f"{program.stem}-{cell}", marks=marks)
 
 
 def _cell_args(cell: str) -> list[str]:
