@@ -10,6 +10,8 @@ strategy would act on noise).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from runtime import plan as P
@@ -78,7 +80,9 @@ def _moments(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
         if not force or point is None:
             continue
         d = direction / (np.linalg.norm(direction) or 1.0)
-        arm_mm = float(np.linalg.norm(np.cross(point - origin, d)))
+        r = point - origin               # |r × d| by hand: np.cross cost a 10,000-line check a second
+        arm_mm = math.sqrt((r[1] * d[2] - r[2] * d[1]) ** 2 + (r[2] * d[0] - r[0] * d[2]) ** 2
+                           + (r[0] * d[1] - r[1] * d[0]) ** 2)
         moment = float(np.hypot(force * arm_mm / 1000.0, twist))
         if moment > limit and (worst is None or moment > worst[0]):
             worst = (moment, force, arm_mm, twist, prim)
@@ -126,22 +130,26 @@ def _moment_stop(step: P.Step, task: Task) -> list[Diagnostic]:
 def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """Insertion thresholds (Whitney's, from the cell's angular_error, or the instruction's) that the
     sensor's 1σ noise crosses by itself: the strategy would take noise for contact."""
+    from runtime.sim.fs6 import host_average
     s = cell.sensor
     if s.force_precision_n is None or s.torque_precision_nm is None:
         return []
+    n = host_average(s)                   # the host's mean of n readings: σ / √n
+    sf, sm = s.force_precision_n / n ** 0.5, s.torque_precision_nm / n ** 0.5
     out = []
     for prim in step.primitives:
         if type(prim) is not P.Insert:
             continue
         low = [f"{name} {value:g} {unit}" for name, value, unit, sigma in (
-            ("Fz_th2", prim.fz_th2_n, "N", s.force_precision_n),
-            ("Fx", prim.fx_th_n, "N", s.force_precision_n), ("Fy", prim.fy_th_n, "N", s.force_precision_n),
-            ("Mx", prim.mx_th_nm, "N·m", s.torque_precision_nm), ("My", prim.my_th_nm, "N·m", s.torque_precision_nm))
+            ("Fz_th2", prim.fz_th2_n, "N", sf),
+            ("Fx", prim.fx_th_n, "N", sf), ("Fy", prim.fy_th_n, "N", sf),
+            ("Mx", prim.mx_th_nm, "N·m", sm), ("My", prim.my_th_nm, "N·m", sm))
             if value < sigma]
         if low:
             out.append(Diagnostic(
                 f"the insertion's thresholds {', '.join(low)} are below the {s.kind} sensor's precision "
-                f"({s.force_precision_n:g} N, {s.torque_precision_nm:g} N·m, its 1σ noise): "
+                f"as the host reads it ({sf:.2g} N, {sm:.2g} N·m 1σ: {s.force_precision_n:g} N, "
+                f"{s.torque_precision_nm:g} N·m per reading, the mean of {n}): "
                 "the strategy would correct on noise",
                 _span(task, "FORCETHR"), "a sensor with less noise, or a part whose forces are larger",
                 severity="warning"))
