@@ -22,10 +22,6 @@ REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
 # runs that fail today (seed 0, the cells' real sensors), with what was seen; strict: a fix shows
 KNOWN_FAILING = {
-    ("screw", "sir1"): "MATFAIL torque_limit: the guarded approach onto BLOCKS_SIDE6, 100 mm off the "
-                       "FS6-120A's axis, overshoots to 20 N = 2.02 N·m (issue 11; the fastening verbs' work)",
-    ("peg_retain", "sir1"): "MATFAIL no_snap: the press ran its distance at 20.9 N, the clip needs ~20.6 N "
-                            "(seed 1 snaps; the fastening verbs' work)",
     ("mult_peg_in_hole", "ur5e"): "MATFAIL lost_hole at the hole's mouth after yaw corrections, also with "
                                   "--ideal-sensor: not the noise",
 }

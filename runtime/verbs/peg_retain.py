@@ -7,7 +7,8 @@ end of the lead ramp, then the force drops as the tips pass the groove's edge):
 
 * the snap — after the first touch's ringing (IMPACT_MM), the force falls below SNAP_FRACTION
   of its peak (more than half, and past the land's friction) by more than SNAP_MIN_DROP_N within
-  SNAP_WITHIN_MM of the peak; the press goes on until the
+  the clip's travel from the peak to the groove (SnapSpec.peak_to_snap_mm: 1.25 mm for CLIP1 on
+  PEG1) and SNAP_MARGIN_MM; the press goes on until the
   clip's plate seats (the force rises again to the contact force) or SEAT_MM further;
 * ``no_snap`` — FORCETHR reached, or the press's distance run, with no such drop (FORCETHR below
   the snap force, a stiffer clip, a missing groove): stopped there, nothing forced;
@@ -22,7 +23,10 @@ from __future__ import annotations
 from runtime.sim.contacts.snap import IMPACT_MM, SNAP_MIN_DROP_N
 from runtime.verbs import common
 
-SNAP_WITHIN_MM = 1.0
+# Beyond the geometry's peak-to-snap travel: the peak is read on a noisy, ringing force, so where
+# it is found moves by a few cycles' steps. (A fixed 1.0 mm window was shorter than CLIP1's
+# 1.25 mm: the snap was seen only when the noise put the peak late - tal run seed 0 missed it.)
+SNAP_MARGIN_MM = 0.5
 # The drop that is the snap: below a fifth of the peak. The tips riding the peg's land after the
 # ramp still push with n·μ·P (about 0.3 of the peak for CLIP1), so "below half" would take the
 # end of the ramp for the snap; in the groove the hooks push with next to nothing.
@@ -50,7 +54,7 @@ def run(ex, prim, r) -> None:
         if snap_at is None and touched is not None and depth - touched >= IMPACT_MM:
             if push > peak:
                 peak, peak_at = push, depth
-            if push < SNAP_FRACTION * peak and peak - push > SNAP_MIN_DROP_N and depth - peak_at < SNAP_WITHIN_MM:
+            if push < SNAP_FRACTION * peak and peak - push > SNAP_MIN_DROP_N and depth - peak_at < spec.peak_to_snap_mm + SNAP_MARGIN_MM:
                 snap_at = depth
                 ex._event("snap", model="peg_retain", depth_mm=round(depth, 3), peak_n=round(peak, 2),
                           peak_at_mm=round(peak_at, 3), force_n=round(push, 2))

@@ -68,6 +68,13 @@ class SnapSpec:
     mu: float = 0.3
 
     @property
+    def peak_to_snap_mm(self) -> float:
+        """From the force's peak (the lead ramp's end on the peg's rim) to the snap (the retention
+        face past the groove's wall): the peg's land above the groove, the retention face's inner
+        edge (0.15 mm in from the land) and the hook's own land."""
+        return self.groove_from_end_mm + 0.15 + LAND_MM
+
+    @property
     def hook_rate_n_mm(self) -> float:
         return self.e_mpa * self.hook_width_mm * self.hook_thickness_mm ** 3 / (4 * self.hook_length_mm ** 3)
 
