@@ -6,8 +6,11 @@ The controller's view, as SimMatingIO's for an insertion:
     robot knows. {H} is the cell model's pose of a fixed side; for a side on a
     movable part (PEG1_SIDE2) it is taken where {P} is when the model couples,
     so the depth is the advance since then;
-  * wrench(): the FS6-120A's reading turned into {H}, its moments about {H}'s
-    origin (on the axis): Fz < 0 is pushing in, Mz the torque about the axis;
+  * wrench(): the sensor's reading turned into {H}, its moments about {H}'s
+    origin (on the axis): Fz < 0 is pushing in, Mz the torque about the axis.
+    Under the fixture (the FS6-120A) {S} is fixed; at the flange (the UR5e's)
+    {S} is the flange by FK of the encoders, and the sensor reads the host's
+    reaction on the held part: its opposite, as SimMatingIO's;
   * move(dz, dturn, dxy): one control cycle with the {P} target moved along {H}'s z,
     turned about it and shifted across it, sent through the backend's servo_flange (the cell's
     limits and the arm's joint ranges are checked on every cycle).
@@ -58,8 +61,7 @@ class FasteningIO:
         if self.T_H_B is None:           # a side on a moving part: {H} where {P} faces it now
             self.T_H_B = self._tip_b(self.T_P_W, self.sim.joint_targets_deg()) @ G.FLIP
         self._B_H = G.inverse(self.T_H_B)
-        self._r_S = (G.inverse(self.sim.cell.T_S_B.matrix()) @ self.T_H_B)[:3, 3]
-        self._R_S_H = (G.inverse(self.sim.cell.T_S_B.matrix()) @ self.T_H_B)[:3, :3]
+        self._T_S_H = G.inverse(self.sim.cell.T_S_B.matrix()) @ self.T_H_B    # under the fixture: fixed
         self.sim.mounts.couple(self.mount)
         self.retarget()
 
@@ -96,8 +98,13 @@ class FasteningIO:
         """(Fx, Fy, Fz, Mx, My, Mz) in {H}, moments about {H}'s origin; SafetyStop when over range."""
         self._backend.wrench()                                     # staleness and over-range stop
         w = self.sim.sensor.reading_about_origin()
-        f, m = w[:3], w[3:] - np.cross(self._r_S, w[:3]) * 1e-3   # r in mm -> N·m
-        R = self._R_S_H
+        if self.sim.flange_sensor:          # {H} in the flange's frame now, and the reaction's opposite
+            T = G.inverse(self._tip_b(self.T_P_W) @ self._W_P) @ self.T_H_B
+            w = -w
+        else:
+            T = self._T_S_H
+        f, m = w[:3], w[3:] - np.cross(T[:3, 3], w[:3]) * 1e-3   # r in mm -> N·m
+        R = T[:3, :3]
         return np.concatenate([R.T @ f, R.T @ m]) + 0.0
 
     def state(self) -> dict:

@@ -115,7 +115,10 @@ class SceneBuilder:
                 raise SimError(f"no movable object named {', '.join(sorted(unknown))} in the cell")
         for k, o in enumerate(movable):
             self._build_part(spec, o, k)
-        self.mounts = Mounts(spec, cell, "fs6_plate", cell.T_S_B.matrix(), [o.name for o in movable])   # fastening contacts
+        # fastening contacts, hung from what the fixed parts stand on: the FS6-120A's plate, or the
+        # world (the table) when the sensor rides on the flange
+        host, T_host = ("world", np.eye(4)) if self.flange_sensor else ("fs6_plate", cell.T_S_B.matrix())
+        self.mounts = Mounts(spec, cell, host, T_host, [o.name for o in movable])
         self.spec = spec
         self.model = spec.compile()
         self._resolve(hole_specs)

@@ -79,7 +79,7 @@ class Mount:
     host_side: str
     handle: Handle               # its kind's model: screw, force_fit, peg_retain, push_twist
     prefix: str
-    host_body: str               # the body the model hangs from (fs6_plate or part_<peg>)
+    host_body: str               # the body the model hangs from (fs6_plate, world or part_<peg>)
     moving: str                  # the model's moving body, the part is welded to it
     joints: tuple[str, ...]      # the moving body's slide (first) and hinge (if any)
     ids: dict = field(default_factory=dict)
@@ -133,9 +133,8 @@ def build(spec: mujoco.MjSpec, cell, plate_name: str, T_plate_B_mm: np.ndarray, 
             host_body = f"part_{h.obj}"
             T = h.pose.matrix()                  # the side in its part's frame
         if spec.body(host_body) is None:
-            # no such body in this scene: the fixed parts stand on the table, not on an FS6-120A
-            # plate (the UR5e cell's sensor is at the flange); the verb is then refused before it
-            # moves ("the simulated cell has no ... contact model"), not mounted elsewhere unsaid
+            # no such body in this scene: the verb is then refused before it moves
+            # ("the simulated cell has no ... contact model"), not mounted elsewhere unsaid
             continue
         t = np.array(T, float)
         t[:3, 3] *= MM
@@ -203,7 +202,7 @@ class Mounts:
                 m.dof_armature[v] = MOVING_ARMATURE if m.jnt_type[m.dof_jntid[v]] == mujoco.mjtJoint.mjJNT_SLIDE \
                     else m.dof_armature[v]
             T_at = G.inverse(sim._T_S) @ _world(sim.data, m.body(f"{mt.prefix}_at").id) \
-                if mt.host_body != f"part_{self.cell.sides[mt.host_side].obj}" else np.eye(4)
+                if mt.host_body == "fs6_plate" else np.eye(4)
             mt.ids["p_S"], mt.ids["z_S"] = T_at[:3, 3], T_at[:3, 2]
             if mt.kind == "screw":
                 mt.ids["range"] = m.jnt_range[mt.ids["jnt"][0]].copy()
@@ -388,9 +387,22 @@ class Mounts:
     def axial_torque(self, mt: Mount) -> float:
         """The true load's moment about the side's axis (N·m, + about z out of the side)."""
         load = self.sim._sensor_load()                 # in {S}, about its origin
+        if self.sim.flange_sensor:
+            return self._axial_torque_at_flange(mt, load)
         (px, py, pz), z, f = mt.ids["p_S"], mt.ids["z_S"], load[:3]
         moment = load[3:] - (py * f[2] - pz * f[1], pz * f[0] - px * f[2], px * f[1] - py * f[0])
         return float(z @ moment)
+
+    def _axial_torque_at_flange(self, mt: Mount, load: np.ndarray) -> float:
+        """The same at a flange sensor: its frame moves with the hand, so the load is taken to the
+        world at the sensor's site, its moment to the side's origin; the flange reads what the host
+        does to the held part, the opposite of what the part does to the host."""
+        m, d = self.sim.model, self.sim.data
+        site = m.site("ft").id
+        R = d.site_xmat[site].reshape(3, 3)
+        f, moment = R @ load[:3], R @ load[3:]
+        moment = moment - np.cross(d.xpos[mt.ids["at"]] - d.site_xpos[site], f)
+        return -float(d.xmat[mt.ids["at"]].reshape(3, 3)[:, 2] @ moment)
 
     def state(self, mt: Mount) -> dict:
         """The model's own state (the truth, for the trace: the controller does not see it)."""
