@@ -6,7 +6,9 @@ it will end in MATFAIL), a force whose moment at the FS6-120A exceeds the
 cell's torque_limit (the safety stop would end it first), a TORQTHR stop
 below the insertion's own correction trigger, and an insertion's thresholds
 below the noise of a sensor that has a precision (the UR5e's: a warning, the
-strategy would act on noise).
+strategy would act on noise), and a fastening verb's thresholds (TORQTHR, FORCETHR, its
+pull and turn-back checks) within 3σ of that noise (a warning: a single reading's noise
+would stop it, or pass its check, by itself).
 """
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ def plan_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task]) -> list[D
         diags.extend(_moments(cell, step, task))
         diags.extend(_moment_stop(step, task))
         diags.extend(_below_noise(cell, step, task))
+        diags.extend(_fastening_below_noise(cell, step, task))
     return diags
 
 
@@ -146,3 +149,47 @@ def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
                 _span(task, "FORCETHR"), "a sensor with less noise, or a part whose forces are larger",
                 severity="warning"))
     return out
+
+
+NOISE_SIGMAS = 3.0     # a stop or a check this close to the noise is crossed by one reading (0.1 % each)
+
+
+def _fastening_thresholds(prim) -> list[tuple[str, float, str]]:
+    """(what, value, N | N·m) of a fastening primitive's stops and checks that the sensor decides."""
+    from runtime.verbs import fastening_kind, peg_retain, push_twist
+    kind = fastening_kind(prim)
+    if type(prim) is P.Screw:
+        return [("TORQTHR", prim.torque_nm, "N·m")]
+    if type(prim) is P.Twist:
+        return [("TORQTHR", prim.torque_limit_nm, "N·m"),
+                ("the lock check's turn back", push_twist.CHECK_TORQUE_NM, "N·m")]
+    if type(prim) is P.Press and kind == "push_twist":
+        return [("FORCETHR", prim.force_n, "N"), ("the lock check's pull", push_twist.CHECK_PULL_N, "N")]
+    if type(prim) is P.Press and kind == "peg_retain":
+        return [("FORCETHR", prim.force_n, "N"), ("the retention check's pull", peg_retain.CHECK_PULL_N, "N")]
+    if type(prim) is P.Press and kind == "force_fit":
+        return [("FORCETHR", prim.force_n, "N")]
+    return []
+
+
+def _fastening_below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
+    """A fastening verb's stops and checks within NOISE_SIGMAS of the sensor's 1σ noise."""
+    s = cell.sensor
+    if s.force_precision_n is None or s.torque_precision_nm is None:
+        return []
+    low: list[str] = []
+    for prim in step.primitives:
+        for what, value, unit in _fastening_thresholds(prim):
+            sigma = s.torque_precision_nm if unit == "N·m" else s.force_precision_n
+            text = f"{what} {value:g} {unit}"
+            if value < NOISE_SIGMAS * sigma and text not in low:
+                low.append(text)
+    if not low:
+        return []
+    return [Diagnostic(
+        f"{', '.join(low)} within {NOISE_SIGMAS:g}σ of the {s.kind} sensor's noise "
+        f"({s.force_precision_n:g} N, {s.torque_precision_nm:g} N·m 1σ): one noisy reading can stop the "
+        "verb or pass its check by itself",
+        _span(task, "TORQTHR", "FORCETHR"),
+        f"thresholds above {NOISE_SIGMAS:g}σ ({NOISE_SIGMAS * s.force_precision_n:g} N, "
+        f"{NOISE_SIGMAS * s.torque_precision_nm:g} N·m), or a sensor with less noise", severity="warning")]
