@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 from runtime import footprint, geometry, jaws, mechanics, plan as P
@@ -324,8 +326,9 @@ def screw(c: _Ctx):
             if k:      # release, turn back with the gripper open, regrasp where the part now is
                 c.emit(P.Release, obj=c.task.obj, width_mm=c.width())
                 advance = pitch * sum(t for _, t in strokes[:k]) / 360.0
-                c.emit(P.MoveFree, pose=P.pose_of(c.wrist_at_target(-advance, turn_deg=back)), speed_mm_s=c.speed,
-                       why="turn_back")
+                for via in turn_back_vias(c, strokes[k - 1][0] - strokes[k - 1][1], back):
+                    c.emit(P.MoveFree, pose=P.pose_of(c.wrist_at_target(-advance, turn_deg=via)),
+                           speed_mm_s=c.speed, why="turn_back")
                 c.emit(P.Grasp, obj=c.task.obj, width_mm=c.width())
             c.emit(P.Screw, obj=c.task.obj, hole_side=c.target.name, turns=turn / 360.0, pitch_mm=pitch,
                    torque_nm=torque, push_force_n=push, timeout_s=c.timeout, depth_mm=depth,
@@ -366,6 +369,24 @@ def screw_strokes(c: _Ctx, turns: float) -> list[tuple[float, float]]:
         out.append((loosen, min(tighten + loosen, left)))
         left -= out[-1][1]
     return [s for s in out if s[1] > 0]
+
+
+TURN_BACK_VIA_DEG = 90.0     # a turn back's waypoints on a roll of more than a turn: well under 180°
+
+
+def turn_back_vias(c: _Ctx, start_deg: float, back_deg: float) -> list[float]:
+    """The rolls (as wrist_at_target's turn_deg) a turn back passes from `start_deg` to `back_deg`.
+
+    A pose names its roll modulo 360°: where the last joint covers more than a turn (the UR5e's
+    ±360°) a pose has two roll solutions, and the cell goes to the nearer one, so a turn back of
+    more than half a turn would stop short (and the next stroke run the joint into its limit).
+    There it goes by waypoints under half a turn apart; a roll of a turn or less has one
+    solution a pose, and goes straight."""
+    lo, hi = c.cell.robot.joint_limits_deg[-1]
+    if hi - lo <= 360.0:
+        return [back_deg]
+    n = max(1, math.ceil(abs(back_deg - start_deg) / TURN_BACK_VIA_DEG))
+    return [start_deg + (back_deg - start_deg) * (j + 1) / n for j in range(n)]
 
 
 def force_fit(c: _Ctx):

@@ -1,0 +1,59 @@
+"""The fastening verbs on the UR5e cell (programs/cells/thesis_ur5e.toml): no FS6-120A under the
+fixture, the UR5e's own sensor at the flange. The contact models hang from the table the fixed
+parts stand on, FasteningIO turns the flange reading into the side's frame, and the checker
+warns of thresholds within 3σ of that sensor's noise (3.5 N, 0.2 N·m)."""
+import numpy as np
+import pytest
+
+from runtime import plan as P
+from runtime.cellmodel import load_cell
+from runtime.sim.contacts.snap import snap_from_cell
+from tal.compiler import compile_text
+from tests.fastening_util import ROOT, THESIS, run_task
+
+UR5E = ROOT / "programs" / "cells" / "thesis_ur5e.toml"
+SCREW = "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 30 mm\n"
+
+
+def test_peg_retain_snaps_on_with_the_flange_sensor(tmp_path):
+    cell = load_cell(str(UR5E))
+    run = run_task(tmp_path, "PEG_RETAIN CLIP1 CLIP1_SIDE1 FIT PEG1_SIDE2 GUARDED FORCETHR.EQ. 40 N",
+                   ["CLIP1", "PEG1"], plan_cell=cell, host=("PEG1", "BLOCKS_SIDE5", 40.0))
+    assert run.result.ok, run.result.detail
+    assert run.cycles()[-1]["model"]["snapped"] and run.events("retained")
+    # the flange's reading, turned into the groove's frame, is the push on the clip: Bayer's W
+    ss = snap_from_cell(cell.objects["CLIP1"], cell.sides["CLIP1_SIDE1"], cell.sides["PEG1_SIDE2"])
+    f = np.array([c["axial_n"] for c in run.cycles("retain")])
+    assert f[: len(f) - 5].max() == pytest.approx(ss.mating_force_n, rel=0.15)
+
+
+def test_the_ur5e_screws_in_fewer_strokes_whose_turn_backs_go_by_waypoints():
+    def plan(path):
+        comp = compile_text(SCREW, "t.tal", cell=load_cell(str(path)))
+        assert comp.ok, comp.report()
+        return comp.plan.primitives
+    sir1, ur5e = plan(THESIS), plan(UR5E)
+    strokes = [[p for p in prims if type(p) is P.Screw] for prims in (sir1, ur5e)]
+    assert len(strokes[1]) < len(strokes[0])                     # ±360° against ±175°
+    assert max(p.turns for p in strokes[1]) * 360 > 700.0        # 720° less twice the margin
+    groups, yaws = [], None           # each turn back's waypoints (between two strokes)
+    for p in ur5e:
+        if type(p) is P.MoveFree and p.why == "turn_back":
+            yaws = [] if yaws is None else yaws
+            yaws.append(p.pose[5])
+        elif type(p) is P.Screw and yaws is not None:
+            groups.append(yaws)
+            yaws = None
+    assert len(groups) == len(strokes[1]) - 1
+    for g in groups:                  # each waypoint nearer than the other roll solution
+        assert len(g) > 1 and np.abs((np.diff(g) + 180.0) % 360.0 - 180.0).max() <= 90.0
+
+
+def test_thresholds_within_the_flange_sensors_noise_are_a_check_warning():
+    comp = compile_text("PUSH_TWIST CAP1 CAP1_SIDE1 FIT BLOCKS_SIDE10 GUARDED FORCETHR.EQ. 10 N "
+                        "ANGLE.EQ. 30 deg TORQTHR.EQ. 0.5 Nm\n", "t.tal", cell=load_cell(str(UR5E)))
+    assert comp.ok
+    assert "TORQTHR 0.5 N·m" in comp.report() and "within 3σ of the ur5e-ft sensor's noise" in comp.report()
+    quiet = compile_text("PUSH_TWIST CAP1 CAP1_SIDE1 FIT BLOCKS_SIDE10 GUARDED FORCETHR.EQ. 10 N "
+                         "ANGLE.EQ. 30 deg TORQTHR.EQ. 0.5 Nm\n", "t.tal", cell=load_cell(str(THESIS)))
+    assert "sensor's noise" not in quiet.report()
