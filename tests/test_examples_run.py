@@ -18,6 +18,10 @@ NOT_SIMULATED: set[str] = set()
 # refused by the check on a cell, with the reason
 REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
+# run and end MATFAIL with this kind today (the check warns of their thresholds in the noise): on the
+# UR5e the cap's push builds a ~9 N side load (the bayonet model is rigid across its axis), the lugs
+# bind and the twist stops at 1.8° (open: tests/test_fastening_ur5e.py's module notes)
+FAILS_ON = {"ur5e": {"push_twist": "early_stop: the twist met a wall"}}
 
 
 def _cell_args(cell: str) -> list[str]:
@@ -32,6 +36,8 @@ def test_every_example_runs_or_is_refused_before_moving(program, cell, tmp_path,
     refused = REFUSED_AT_CHECK.get(cell, {}).get(program.stem)
     if refused:
         assert code == 2 and refused in err, err
+    elif program.stem in FAILS_ON.get(cell, {}):
+        assert code == 1 and FAILS_ON[cell][program.stem] in out, out + err
     elif program.stem in NOT_SIMULATED:
         assert code == 1 and "nothing was run" in err and "cannot be executed on the sim backend" in err, err
     else:

@@ -1,7 +1,13 @@
 """The fastening verbs on the UR5e cell (programs/cells/thesis_ur5e.toml): no FS6-120A under the
 fixture, the UR5e's own sensor at the flange. The contact models hang from the table the fixed
 parts stand on, FasteningIO turns the flange reading into the side's frame, and the checker
-warns of thresholds within 3σ of that sensor's noise (3.5 N, 0.2 N·m)."""
+warns of thresholds within 3σ of that sensor's noise (3.5 N, 0.2 N·m).
+
+Open: PUSH_TWIST on the UR5e ends MATFAIL early_stop (push_twist.tal, noise-free `tal run`): during
+the push the flange reads a side load growing with the depth to ~9 N at the slot depth, with small
+moments about the socket's origin (the load is at the socket); the bayonet's cap rides on a slide
+and a hinge that are rigid across the axis, the hand drifts across it, the lugs bind and the twist
+stops at 1.8°. SCREW has a lead-in for that offset (mount.py's _lead_in); the bayonet has none."""
 import numpy as np
 import pytest
 
