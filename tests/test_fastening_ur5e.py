@@ -3,11 +3,13 @@ fixture, the UR5e's own sensor at the flange. The contact models hang from the t
 parts stand on, FasteningIO turns the flange reading into the side's frame, and the checker
 warns of thresholds within 3σ of that sensor's noise (3.5 N, 0.2 N·m).
 
-Open: PUSH_TWIST on the UR5e ends MATFAIL early_stop (push_twist.tal, noise-free `tal run`): during
-the push the flange reads a side load growing with the depth to ~9 N at the slot depth, with small
-moments about the socket's origin (the load is at the socket); the bayonet's cap rides on a slide
-and a hinge that are rigid across the axis, the hand drifts across it, the lugs bind and the twist
-stops at 1.8°. SCREW has a lead-in for that offset (mount.py's _lead_in); the bayonet has none."""
+Open: PUSH_TWIST on the UR5e ends MATFAIL early_stop (push_twist.tal, noise-free `tal run`): the
+flange reads a side load of 3.9 N (and My 0.6 N·m: at the fingertips, 150 mm off) from before the
+contact, a zero taken at the grasp with a side load on the part, growing during the spring's push to
+~9 N; the cap then stops turning at 1.8° (the model's angle) and the torque rises to TORQTHR at
+4.6°. Not found yet whether the binding comes from a real side load on the lugs (the bayonet's cap
+is rigid across its axis; SCREW has a lead-in for that, mount.py's _lead_in) or the cap rising
+0.7 mm in the twist."""
 import numpy as np
 import pytest
 
