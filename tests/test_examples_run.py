@@ -19,8 +19,8 @@ NOT_SIMULATED: set[str] = set()
 REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
 # run and end MATFAIL with this kind today (the check warns of their thresholds in the noise): on the
-# UR5e the cap stops turning at 1.8° and the torque reaches TORQTHR at 4.6° (open: see
-# tests/test_fastening_ur5e.py's module notes)
+# UR5e push_twist.tal's FORCETHR 10 N / TORQTHR 0.5 N·m stop the cap at 1.8° (it locks with 12 N /
+# 0.7 N·m: tests/test_fastening_ur5e.py, whose notes say what is open)
 FAILS_ON = {"ur5e": {"push_twist": "early_stop: the twist met a wall"}}
 
 
