@@ -1,7 +1,6 @@
 """Every shipped example runs ASMFREE in the simulator on both cells (the thesis's SIR-1 and the
 UR5e), with the cells' real sensors, or is refused before anything moves for a reason the README
-names: the fastening verbs have no contact models mounted in the UR5e cell yet, FORCE_FIT's 90 N
-is beyond the UR5e sensor's 50 N range and WELD_SOLD's 3 N below its 3.5 N precision. The refusals and the fastest run are in the default
+names: FORCE_FIT's 90 N is beyond the UR5e sensor's 50 N range and WELD_SOLD's 3 N below its 3.5 N precision. The refusals and the fastest run are in the default
 suite; the other runs are slow-marked."""
 import json
 from pathlib import Path
@@ -16,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "programs").glob("*.tal")) + sorted((ROOT / "programs" / "examples").glob("*.tal"))
 CELLS = {"sir1": None, "ur5e": str(ROOT / "programs" / "cells" / "thesis_ur5e.toml")}
 # refused by the sim backend's preflight, per cell; a verb made executable there leaves this list
-NOT_SIMULATED = {"ur5e": {"screw": "SCREW", "peg_retain": "PRESS", "push_twist": "PRESS"}}
+NOT_SIMULATED: dict[str, dict[str, str]] = {}      # none today: the fastening models hang in both cells
 # refused by the check on a cell, with the reason
 REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
@@ -24,6 +23,9 @@ REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor
 KNOWN_FAILING = {
     ("mult_peg_in_hole", "ur5e"): "MATFAIL lost_hole at the hole's mouth after yaw corrections, also with "
                                   "--ideal-sensor: not the noise",
+    # the check warns that its FORCETHR 10 N / TORQTHR 0.5 N·m are in the UR5e sensor's noise; the cap
+    # stops at ~2° (it locks with 12 N / 0.7 N·m: tests/test_fastening_ur5e.py)
+    ("push_twist", "ur5e"): "MATFAIL early_stop: the twist met a wall",
 }
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 
