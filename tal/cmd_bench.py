@@ -105,6 +105,10 @@ def main(args) -> int:
         raise UsageError("--trials and --workers must be at least 1")
     if args.lateral < 0 or args.tilt < 0 or (args.yaw is not None and args.yaw < 0):
         raise UsageError("--lateral, --tilt and --yaw are ranges: give them ≥ 0")
+    if args.line is not None:                     # a fastening verb's line: its own bench
+        fastening = _fastening_main(args)
+        if fastening is not None:
+            return fastening
     from runtime.control import STRATEGIES
     names = [s.strip().lower() for s in (args.strategy or args.strategies).split(",") if s.strip()]
     unknown = [n for n in names if n not in STRATEGIES]
@@ -129,8 +133,10 @@ def main(args) -> int:
         inserts = [p for p in inserts if p.line == args.line]
     if not inserts:
         where = f" on line {args.line}" if args.line is not None else ""
-        print(f"{comp.file}: no insertion{where} to bench (SIMP_PEG_IN_HOLE or MULT_PEG_IN_HOLE)", file=sys.stderr)
-        json_failure(args, f"no insertion{where} to bench (SIMP_PEG_IN_HOLE or MULT_PEG_IN_HOLE)", comp.file)
+        print(f"{comp.file}: no insertion{where} to bench (SIMP_PEG_IN_HOLE, MULT_PEG_IN_HOLE, or with --line a "
+              f"SCREW, FORCE_FIT, PEG_RETAIN or PUSH_TWIST)", file=sys.stderr)
+        json_failure(args, f"no insertion{where} to bench (SIMP_PEG_IN_HOLE, MULT_PEG_IN_HOLE, or with --line a "
+                           f"SCREW, FORCE_FIT, PEG_RETAIN or PUSH_TWIST)", comp.file)
         return 2
     ins = inserts[0]
     yaw = _yaw_range(args, comp, ins)
@@ -195,6 +201,17 @@ def main(args) -> int:
             print(f"{n}: the cell model's [strategies.{n}]: " + ", ".join(f"{k} = {v:g}" for k, v in table.items()))
         print(f"simulator real-time factor {data['rtf']:.1f}x (simulated s per wall s in the workers)")
     return 0
+
+
+def _fastening_main(args) -> int | None:
+    """The bench of a SCREW, FORCE_FIT, PEG_RETAIN or PUSH_TWIST on --line (None: no such line)."""
+    from tal import cmd_bench_fastening as F
+    comp = compile_args(args)
+    if not comp.ok:
+        return None                               # the insertion bench's path reports it
+    assert comp.plan is not None
+    step = F.fastening_step(comp, args.line)
+    return None if step is None else F.main(args, comp, step)
 
 
 def _yaw_range(args, comp, ins) -> float:
