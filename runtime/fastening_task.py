@@ -17,15 +17,16 @@ import mujoco
 import numpy as np
 
 from runtime import geometry as G, plan as P
-from runtime.executor import Executor
+from runtime.executor import Executor, StepResult
+from runtime.recovery import RecoveryReport
 from runtime.sim.backend import SimBackend
 from runtime.sim.cell import SimCell, _to_m
 from runtime.trace import Trace
 
 @dataclass
 class FasteningRun:
-    result: object
-    recovery: object
+    result: StepResult
+    recovery: RecoveryReport | None
     records: list
     sim: SimCell
     realised: dict = field(default_factory=dict)
@@ -55,7 +56,9 @@ def position_substep(step: P.Step) -> tuple[P.Step, P.MoveFree, P.Grasp]:
     at = next(i for i, p in enumerate(prims) if type(p) is P.MoveFree and p.why == "position")
     grasp = next(p for p in prims if type(p) is P.Grasp)
     end = max(i for i, p in enumerate(prims) if type(p) is P.Release)
-    return P.Step(step.line, step.source, tuple([grasp] + prims[at + 1:end + 1])), prims[at], grasp
+    position = prims[at]
+    assert isinstance(position, P.MoveFree)
+    return P.Step(step.line, step.source, tuple([grasp] + prims[at + 1:end + 1])), position, grasp
 
 
 def run_fastening(plan_cell, step: P.Step, sides: tuple[str, str], parts: list[str], trace_path: Path, *,
