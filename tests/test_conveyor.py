@@ -135,7 +135,7 @@ def test_a_part_nobody_grasps_falls_off_the_end_and_is_fed_again(thesis_cell):
     b.wait(t_pick + c.run_out_mm / c.speed_mm_s - b.time_s() - 0.1)
     assert PEG in b.belt.riders                      # still on the run-out
     b.wait(0.2)
-    assert PEG not in b.belt.riders and b.sim._object(PEG).state == "parked"
+    assert PEG not in b.belt.riders and b.sim.sim_object(PEG).state == "parked"
     assert [e["event"] for e in b.belt.events] == ["fed", "fell_off"] and b.belt.scrapped == 1
     b.request(PEG)                                    # the feeder has another
     assert [e["event"] for e in b.belt.events] == ["fed", "fell_off", "fed"]

@@ -72,7 +72,7 @@ def test_the_conveyor_presents_and_refuses(cell):
     pose = w.present("PEG3")
     nominal = cell.object_in_base("PEG3")[:3, 3]
     assert len(pose) == 6 and np.linalg.norm(np.array(pose[:3]) - nominal) < 3.0
-    assert w.sim._object("PEG3").state == "placed"
+    assert w.sim.sim_object("PEG3").state == "placed"
     with pytest.raises(ValueError, match="not presented"):
         w.present("BLOCKS")
 
@@ -94,7 +94,7 @@ def test_the_gripper_stalls_on_the_part_and_closes_fully_on_nothing(cell):
     assert np.linalg.norm(w.sim.object_pose("PEG3")[:3, 3] - w.sim.hand_pose()[:3, 3]) < 80.0   # it came along
     drive(w, tuple(above) + (OPEN,), settle_s=0.6)                  # let go over the belt
     assert w.sim.held() is None
-    assert w.sim._object("PEG3").state == "parked"                  # the belt carried it off
+    assert w.sim.sim_object("PEG3").state == "parked"                  # the belt carried it off
     drive(w, tuple(above) + (0,))                                   # nothing between the fingers
     assert w.arm_steps()[5] == 0 and w.sim.held() is None
 

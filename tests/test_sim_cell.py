@@ -73,8 +73,8 @@ def test_mujoco_sensor_agrees_with_the_contact_forces_summed_by_hand(sim, thesis
 
 def test_reading_changes_only_at_the_data_rate(sim, thesis_cell):
     face = thesis_cell.side_in_base("BLOCKS_SIDE1")
-    so = sim._objects["PEG3"]
-    sim._place(so, _to_m(face @ G.translate(0, 0, 22.5)))
+    so = sim.sim_object("PEG3")
+    sim.place(so, _to_m(face @ G.translate(0, 0, 22.5)))
     sim.advance(0.1)
     changes, last, times = 0, None, set()
     for i in range(400):                                # 0.2 s, with a growing push
@@ -92,8 +92,8 @@ def test_reading_changes_only_at_the_data_rate(sim, thesis_cell):
 def test_sensor_wrench_in_the_hole_frame_turns_the_sensor_frame(sim, thesis_cell):
     face = thesis_cell.side_in_base("BLOCKS_SIDE1")
     place = face @ G.translate(0, 0, 22.5)
-    sim._place(sim._objects["PEG3"], _to_m(place))
-    sim.data.xfrc_applied[sim._objects["PEG3"].body, 0] = 0.5     # +x of {B}, below friction and tipping
+    sim.place(sim.sim_object("PEG3"), _to_m(place))
+    sim.data.xfrc_applied[sim.sim_object("PEG3").body, 0] = 0.5     # +x of {B}, below friction and tipping
     sim.advance(0.3)
     w_s = sim.sensor_wrench()
     w_h = sim.sensor_wrench("BLOCKS_SIDE4")
@@ -106,7 +106,7 @@ def test_sensor_wrench_in_the_hole_frame_turns_the_sensor_frame(sim, thesis_cell
 def test_support_standing_on_the_fixture_does_not_load_the_sensor(sim, thesis_cell):
     spot = thesis_cell.side_in_base("FIXTURE_SIDE1")
     sim.reset_bias()
-    sim._place(sim._objects["SUPPORT1"], _to_m(spot @ G.translate(0, 0, 50.0)))
+    sim.place(sim.sim_object("SUPPORT1"), _to_m(spot @ G.translate(0, 0, 50.0)))
     sim.advance(0.3)
     assert np.allclose(sim.sensor_wrench(), 0.0)
     assert sim.warnings() == {}

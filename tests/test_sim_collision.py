@@ -66,9 +66,9 @@ def test_a_plan_driving_the_forearm_into_a_standing_part_ends_matfail_collision(
     # SUPPORT1 (100 mm tall) stands on the block's top, under the forearm's sweep to the far edge
     from runtime.sim.cell import _to_m
     from runtime import geometry as G
-    so = sim._object("SUPPORT1")
+    so = sim.sim_object("SUPPORT1")
     block_top = thesis_cell.object_in_base("BLOCKS")[2, 3] + 25.0
-    sim._place(so, _to_m(G.translate(370.0, 0.0, block_top + 50.0 + 0.01)))
+    sim.place(so, _to_m(G.translate(370.0, 0.0, block_top + 50.0 + 0.01)))
     sim.advance(0.2)
     steps = [P.Step(line=1, source="sweep", primitives=(
         P.MoveFree(line=1, pose=(380.0, -120.0, -135.0, 180.0, 0.0, 180.0), speed_mm_s=100.0, why="transfer"),

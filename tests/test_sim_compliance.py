@@ -35,7 +35,7 @@ def angle_deg(a, b):
 
 def load(sim, force_wrist=(0, 0, 0), moment_wrist=(0, 0, 0), at_wrist_m=None, seconds=0.6):
     """Hold a force (through a point given in {W}, m) and a moment, both in {W} axes, on the part."""
-    d, body = sim.data, sim._objects["PEG3"].body
+    d, body = sim.data, sim.sim_object("PEG3").body
     W = sim.hand_pose()
     f = W[:3, :3] @ np.asarray(force_wrist, float)
     m = W[:3, :3] @ np.asarray(moment_wrist, float)

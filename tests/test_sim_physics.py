@@ -34,8 +34,8 @@ def sim(thesis_cell):
 
 
 def place_free(sim, name, T_mm):
-    so = sim._objects[name]
-    sim._place(so, _to_m(T_mm))
+    so = sim.sim_object(name)
+    sim.place(so, _to_m(T_mm))
     mujoco.mj_forward(sim.model, sim.data)
     return so
 
@@ -70,7 +70,7 @@ def test_peg_resting_on_the_block_reads_its_weight(sim, thesis_cell):
     r = (G.inverse(thesis_cell.T_S_B.matrix()) @ face)[:3, 3] * MM
     assert np.allclose(true[3:], np.cross(r, [0, 0, -weight]), atol=2e-3)
     # pushed with F = 10 N: Fz = −(m·g + F)
-    so = sim._objects[PEG]
+    so = sim.sim_object(PEG)
     sim.data.xfrc_applied[so.body, 2] = -10.0
     sim.advance(0.2)
     assert (sim.true_load() - sim._dead_load)[2] == pytest.approx(-(weight + 10.0), rel=0.01)
@@ -85,7 +85,7 @@ def test_radial_clearance_is_the_parts_clearance_in_every_direction(sim, thesis_
     facets may add 1.9 % of the clearance, 0.3 µm)."""
     T_H = thesis_cell.side_in_base(HOLE)
     depth = thesis_cell.sides[HOLE].depth_mm
-    so = sim._objects[PEG]
+    so = sim.sim_object(PEG)
     offsets = []
     for direction_deg in (0.0, 7.0, 11.25, 29.0, 101.0, 222.5):
         place_free(sim, PEG, T_H @ G.translate(0, 0, -depth + 22.5 + 0.001))

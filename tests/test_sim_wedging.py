@@ -67,7 +67,7 @@ def two_point_contact(cell, tilt_deg):
     io = scenes.peg_over_hole(sim, PEG, HOLE, height_mm=1.0, tilt_deg=(0.0, tilt_deg))
     side = cell.sides[HOLE]
     D, d, c = side.diameter_mm, cell.objects["PEG3"].diameter_mm, side.chamfer_mm
-    geoms = set(sim._objects["PEG3"].geoms)
+    geoms = set(sim.sim_object("PEG3").geoms)
     T_H = sim._holes[0].T
     worst = 0.0
     while io.depth_mm() < 14.0:

@@ -412,6 +412,14 @@ class SimCell:
         return self.hand_pose_fk() if self.flange_sensor else self.cell.T_S_B.matrix()
 
     # ------------------------------------------------------------ parts
+    def sim_object(self, name: str) -> SimObject:
+        """A part's MuJoCo body, geoms and state (placed, held, parked ...): for tests and tools."""
+        return self._object(name)
+
+    def place(self, so: SimObject, T_m: np.ndarray) -> None:
+        """Put a free part at this pose (4x4, metres, world), at rest: for scenes set up by hand."""
+        self._place(so, T_m)
+
     def _object(self, name: str) -> SimObject:
         so = self._objects.get(name)
         if so is None:
