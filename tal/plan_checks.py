@@ -133,7 +133,7 @@ def _moment_stop(step: P.Step, task: Task) -> list[Diagnostic]:
 def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """Insertion thresholds (Whitney's, from the cell's angular_error, or the instruction's) that the
     sensor's 1σ noise crosses by itself: the strategy would take noise for contact."""
-    from runtime.sim.fs6 import host_average
+    from runtime.host_filter import host_average
     s = cell.sensor
     if s.force_precision_n is None or s.torque_precision_nm is None:
         return []

@@ -1,0 +1,16 @@
+"""How many sensor readings the host averages before a strategy sees them: a cell-model fact the
+checker needs as well as the simulator, kept apart from runtime.sim so that `tal check` and
+`tal compile` do not import MuJoCo."""
+from __future__ import annotations
+
+HOST_AVERAGE_S = 0.05    # the UR5e host's moving average of its sensor's readings (see host_average)
+
+
+def host_average(sensor) -> int:
+    """How many readings the host averages: the UR5e's 3.5 N / 0.2 N·m precision (1σ per 500 Hz
+    reading) is above an insertion's thresholds, so the controller takes the mean of the last
+    50 ms (25 readings: σ/5, 0.7 N and 0.04 N·m; a lag of 25 ms, less than one cycle of the
+    SIR-1's 18 Hz loop). The FS6-120A's 0.05 N noise needs none."""
+    if sensor.kind != "ur5e-ft":
+        return 1
+    return max(1, round(HOST_AVERAGE_S * sensor.rate_hz))
