@@ -46,6 +46,10 @@ def test_two_degrees_wedges_the_thesis_but_not_the_admittance_strategy():
     assert adm.peak_force_n < 25.0
 
 
+# Slow: 55 CPU s, the quasi-static model's force balance iterating ~580 times a cycle while the rim
+# slides on the face (runtime/control/quasistatic.py _balance). The search itself is in the default
+# suite: test_control_admittance.py::test_peg_on_the_face_searches_towards_the_hole.
+@pytest.mark.slow
 def test_peg_beside_the_chamfer():
     # 1.2 mm off: the rim lands on the top face.  The thesis finds no lateral
     # force, takes it for a wedge and pulls out: lost hole.  The admittance
