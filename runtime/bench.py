@@ -282,6 +282,21 @@ def _run_task(task):
     return run_one(*task)
 
 
+def collect(engine, fn, tasks, progress=None, own: bool = False) -> list:
+    """Every task's outcome as it finishes (`progress` told of each); the engine closed after,
+    when this run started it (`own`)."""
+    outcomes = []
+    try:
+        for o in engine.imap_unordered(fn, tasks):
+            outcomes.append(o)
+            if progress:
+                progress(o)
+    finally:
+        if own:
+            engine.close()
+    return outcomes
+
+
 def run_trials(make_io: Callable[[TrialSpec], object], params, strategies: Sequence,
                trials: int, seed: int, lateral_mm: float = 1.0, tilt_deg: float = 1.0,
                workers: int = 1, mp_context: str = "spawn",
@@ -316,15 +331,7 @@ def run_trials(make_io: Callable[[TrialSpec], object], params, strategies: Seque
     specs = draw_trials(trials, seed, lateral_mm, tilt_deg, axial_mm, fixture_mm, fixture_deg, yaw_deg)
     tasks = [(make_io, params, s, spec) for s in strategies for spec in specs]
     t0 = time.perf_counter()
-    outcomes = []
-    try:
-        for o in engine.imap_unordered(_run_task, tasks):
-            outcomes.append(o)
-            if progress:
-                progress(o)
-    finally:
-        if own:
-            engine.close()
+    outcomes = collect(engine, _run_task, tasks, progress, own)
     workers = engine.workers
     wall = time.perf_counter() - t0
     names = [s if isinstance(s, str) else getattr(s, "name", str(s)) for s in strategies]

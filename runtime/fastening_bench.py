@@ -90,15 +90,7 @@ def run_trials(f: FasteningTrialFactory, trials: int, seed: int, lateral_mm: flo
     specs = B.draw_trials(trials, seed, lateral_mm, tilt_deg, cond["grasp_axial_mm"], cond["fixture_mm"],
                           cond["fixture_deg"])
     t0 = time.perf_counter()
-    outcomes = []
-    try:
-        for o in engine.imap_unordered(run_trial, [(f, s) for s in specs]):
-            outcomes.append(o)
-            if progress:
-                progress(o)
-    finally:
-        if own:
-            engine.close()
+    outcomes = B.collect(engine, run_trial, [(f, s) for s in specs], progress, own)
     outcomes.sort(key=lambda o: o.index)
     stats = (B.summarise(f.verb, outcomes),)
     return B.BenchReport(seed, trials, lateral_mm, tilt_deg, engine.workers, {"verb": f.verb}, stats,

@@ -242,9 +242,25 @@ def _duration(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
+def num(x):
+    """A JSON number: 4 decimals, None for a missing or NaN figure (JSON has no NaN)."""
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 4)
+
+
+def conditions_json(report) -> dict:
+    """What every bench's JSON states beside its results: the conditions, the errors asked and
+    the errors the trials really started from."""
+    return {
+        "conditions": report.conditions,
+        "asked": {"lateral_mm": report.lateral_mm, "tilt_deg": report.tilt_deg,
+                  "grasp_axial_mm": report.conditions.get("grasp_axial_mm", 0.0),
+                  "fixture_mm": report.conditions.get("fixture_mm", 0.0),
+                  "fixture_deg": report.conditions.get("fixture_deg", 0.0)},
+        "realised": {k: {kk: num(vv) for kk, vv in v.items()} for k, v in report.realised_summary().items()},
+    }
+
+
 def to_json(report, file: str, ins, cell_kind: str) -> dict:
-    def num(x):
-        return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 4)
     sim_s = sum(s.sim_s for s in report.stats)
     wall_s = sum(s.wall_s for s in report.stats)
     return {
@@ -262,12 +278,7 @@ def to_json(report, file: str, ins, cell_kind: str) -> dict:
                        for s in report.stats],
         "rtf": num(sim_s / wall_s) if wall_s > 0 else None,
         "wall_s": round(report.wall_s, 2),
-        "conditions": report.conditions,
-        "asked": {"lateral_mm": report.lateral_mm, "tilt_deg": report.tilt_deg,
-                  "grasp_axial_mm": report.conditions.get("grasp_axial_mm", 0.0),
-                  "fixture_mm": report.conditions.get("fixture_mm", 0.0),
-                  "fixture_deg": report.conditions.get("fixture_deg", 0.0)},
-        "realised": {k: {kk: num(vv) for kk, vv in v.items()} for k, v in report.realised_summary().items()},
+        **conditions_json(report),
         "speed_limit_mm_s": ins.speed_mm_s,
         "trials_detail": [{"strategy": o.strategy, "index": o.index, "ok": o.ok, "failure": o.failure,
                            "time_s": num(o.time_s), "peak_force_n": num(o.peak_force_n),

@@ -3,7 +3,6 @@ seeded trials of the verb from the insertion bench's errors (runtime.fastening_b
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 
@@ -79,9 +78,7 @@ def main(args, comp, step) -> int:
 def to_json(report, file: str, step, verb: str, sides: tuple) -> dict:
     """The insertion bench's JSON (tal.cmd_bench.to_json) where its fields apply, with the verb and torques."""
     from runtime import fastening_bench as FB
-
-    def num(x):
-        return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 4)
+    from tal.cmd_bench import conditions_json, num
     s = report.stats[0]
     return {
         "program": file, "line": step.line, "verb": verb, "source": step.source.strip(),
@@ -93,12 +90,7 @@ def to_json(report, file: str, step, verb: str, sides: tuple) -> dict:
                    "p99_peak_torque_nm": num(FB.p99_peak_torque_nm(report)), "failures": s.failures,
                    "rtf": num(s.real_time_factor), "sim_s": num(s.sim_s), "wall_worker_s": num(s.wall_s)},
         "rtf": num(s.real_time_factor), "wall_s": round(report.wall_s, 2),
-        "conditions": report.conditions,
-        "asked": {"lateral_mm": report.lateral_mm, "tilt_deg": report.tilt_deg,
-                  "grasp_axial_mm": report.conditions.get("grasp_axial_mm", 0.0),
-                  "fixture_mm": report.conditions.get("fixture_mm", 0.0),
-                  "fixture_deg": report.conditions.get("fixture_deg", 0.0)},
-        "realised": {k: {kk: num(vv) for kk, vv in v.items()} for k, v in report.realised_summary().items()},
+        **conditions_json(report),
         "trials_detail": [{"index": o.index, "ok": o.ok, "failure": o.failure, "time_s": num(o.time_s),
                            "depth_mm": num(o.depth_mm), "peak_force_n": num(o.peak_force_n),
                            "peak_torque_nm": num(o.peak_torque_nm), "detail": o.detail,
