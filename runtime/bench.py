@@ -544,31 +544,12 @@ def _variant_cell(text: str, f: "SimTrialFactory"):
 @functools.lru_cache(maxsize=64)
 def _conditions(text: str, f: "SimTrialFactory") -> dict:
     """The conditions of a factory's trials (cached: a campaign asks for them per grid cell, often)."""
-    from runtime.control.loop_rate import cell_loop_rate
-    from runtime.robots.sir1_robot import sir1_model_of
+    from runtime.control.loop_rate import control_rate
     cell = _variant_cell(text, f)
-    serial = sir1_model_of(cell.robot) is not None and cell.sensor.kind == "fs6-120a"
-    if serial:
-        lines = cell_loop_rate(cell)
-    else:                        # no serial line in the loop: the controller reads the sensor at its rate
-        lines = {"paced_hz": cell.sensor.rate_hz, "bound_hz": cell.sensor.rate_hz,
-                 "arm_baud": None, "sensor_baud": None}
+    lines = control_rate(cell, f.rate_hz)          # the loop the sim backend runs at too
+    rate, source, ideal = lines["rate_hz"], lines["rate_source"], list(lines["idealised"])
     obj = cell.sides[f.peg].obj if f.peg in cell.sides else f.peg
     fixture = cell.objects[cell.sides[f.hole_side].obj].location
-    ideal = []
-    if f.rate_hz:
-        rate, source = float(f.rate_hz), "--rate"
-    elif serial:
-        rate = lines["paced_hz"]
-        source = (f"the serial backend's paced cycle at arm {lines['arm_baud']} / sensor "
-                  f"{lines['sensor_baud']} baud; line bound {lines['bound_hz']:.1f} Hz")
-    else:
-        rate = lines["paced_hz"]
-        source = f"the {cell.robot.name}'s controller at its sensor's {rate:g} Hz"
-    if rate > cell.sensor.rate_hz:
-        raise ValueError(f"a loop of {rate:g} Hz is faster than the sensor's {cell.sensor.rate_hz:g} Hz data rate")
-    if f.rate_hz and f.rate_hz > lines["bound_hz"] + 1e-9:
-        ideal.append(f"loop {rate:g} Hz above what the cell's lines allow ({lines['bound_hz']:.1f} Hz)")
     from runtime.sim.fs6 import real_noise
     noise, drift, unit = real_noise(cell.sensor)
     if f.ideal_sensor:

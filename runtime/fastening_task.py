@@ -69,7 +69,7 @@ def run_fastening(plan_cell, step: P.Step, sides: tuple[str, str], parts: list[s
     """Run the fastening `step` (planned on `plan_cell`) on a sim of `run_cell` (the same unless the
     real cell differs from the model), from the position pose with the part held, tracing to
     `trace_path`; `sides` = (the held side, the assembly side) of the instruction. `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN).
-    `cycle_s` is the control cycle (default: the sensor's data rate), `drift_counts` the range of
+    `cycle_s` is the control cycle (default: the cell's loop, runtime.control.loop_rate), `drift_counts` the range of
     the sensor's drift; `sim` a cell built before (reset here with `seed`)."""
     run_cell = run_cell or plan_cell
     sub, position, grasp = position_substep(step)

@@ -93,3 +93,21 @@ def read_trace(path: str | Path) -> list[dict]:
             except json.JSONDecodeError:
                 continue
     return out
+
+
+def header(backend, **extra) -> dict:
+    """The trace's first record: which backend, and the control loop it runs (rate, period and
+    where the rate comes from: the cell's lines or --rate), so a trace says what it was run under."""
+    name, cycle = getattr(backend, "name", type(backend).__name__), getattr(backend, "cycle_s", None)
+    loop = getattr(backend, "loop", None) or {
+        "rate_hz": 1.0 / cycle if cycle else None, "rate_source": f"the {name} backend's fixed cycle"}
+    return {"t": 0.0, "line": 0, "prim": "", "event": "header", "backend": name,
+            "rate_hz": loop["rate_hz"], "cycle_s": cycle, "rate_source": loop["rate_source"],
+            "line_bound_hz": loop.get("bound_hz"), "idealised": list(getattr(backend, "idealised", ())), **extra}
+
+
+def loop_text(backend) -> str:
+    """One line naming the control loop a run has (its header, printed)."""
+    h = header(backend)
+    rate = "of unknown rate" if h["rate_hz"] is None else f"{h['rate_hz']:.1f} Hz"
+    return f"control loop {rate}, from {h['rate_source']}"

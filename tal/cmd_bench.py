@@ -142,10 +142,13 @@ def main(args) -> int:
     yaw = _yaw_range(args, comp, ins)
 
     from runtime import bench
+    from runtime.control.loop_rate import check_rate
     sensor = comp.cell.sensor
-    low = 1.8 if sensor.kind == "fs6-120a" else 1.0
-    if args.rate is not None and not low <= args.rate <= sensor.rate_hz:
-        raise UsageError(f"--rate {args.rate:g}: the cell's sensor gives {low:g}..{sensor.rate_hz:g} Hz")
+    if args.rate is not None:
+        try:
+            check_rate(comp.cell, args.rate)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     factory: bench.SimTrialFactory | bench.QuasiStaticTrialFactory
     if args.cell_kind == "sim":
         rate = args.rate if args.rate is not None else (sensor.rate_hz if args.ideal else 0.0)

@@ -77,8 +77,14 @@ def main(args) -> int:
     except (CellError, ImportError) as exc:
         print(f"tal repl: {open_failure(args, exc)}", file=sys.stderr)
         return 1
-    repl = Repl(session, describe_backend=(f", seed {args.seed}" + (", IDEALISED: noise-free sensor" if args.ideal_sensor else "")
-                                                 if args.backend == "sim" else ""))
+    from runtime.trace import loop_text
+    ideal = list(getattr(session.backend, "idealised", ()))
+    repl = Repl(session, describe_backend=(f", seed {args.seed}" if args.backend == "sim" else "")
+                + "".join(f", IDEALISED: {w}" for w in ideal) + f"; {loop_text(session.backend)}")
+    if not interactive:           # stdout is one line per instruction: what the loop is goes to stderr
+        print(f"tal repl: {loop_text(session.backend)}", file=sys.stderr)
+        for w in ideal:
+            print(f"tal repl: IDEALISED: {w}", file=sys.stderr)
     from runtime import interrupts
     # SIGTERM as Ctrl-C: after the current MOVE; at a terminal prompt_toolkit keeps its own SIGINT
     previous = interrupts.install(sigint=not interactive)

@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from runtime.cellmodel import ON_FAILURE
+from tal.argtypes import finite_float
 from tal.cli import UsageError
 from tal.cmd_common import (add_program_arguments, compile_args, failure_json, json_failure, message_json,
                             print_json, program_inputs, refuse_input_as_output, summary)
@@ -75,6 +76,10 @@ def add_backend_arguments(parser):
     parser.add_argument("--ideal-sensor", action="store_true",
                         help="IDEALISED, simulator only: a noise-free, drift-free force sensor (by default the "
                              "sensor has the cell model's noise and drift)")
+    parser.add_argument("--rate", type=finite_float, metavar="HZ",
+                        help="simulator only: the control loop's rate (default: what the cell's serial lines allow, "
+                             "as tal bench: 18.6 Hz for the thesis cell at 9600/9600 baud; the UR5e's 500 Hz); "
+                             "IDEALISED when above what the lines allow; reported in the output and the trace")
     parser.add_argument("--strategy", metavar="NAME",
                         help="force-control strategy for insertions that do not name one (thesis, admittance)")
 
@@ -87,9 +92,18 @@ def make_backend(args, model):
             raise UsageError(f"unknown strategy {args.strategy!r}; known: {', '.join(sorted(STRATEGIES))}")
     if args.backend != "serial" and (args.arm or args.sensor or args.presenter):
         raise UsageError("--arm, --sensor and --presenter are for --backend serial")
+    if args.rate is not None and args.backend != "sim":
+        raise UsageError(f"--rate is for --backend sim: the {args.backend} cell's loop runs at the rate its "
+                         f"{'lines allow' if args.backend == 'serial' else 'script gives'}")
     if args.backend == "sim":
+        from runtime.control.loop_rate import check_rate
         from runtime.sim.backend import SimBackend
-        return SimBackend(model, seed=args.seed, ideal_sensor=args.ideal_sensor)
+        if args.rate is not None:
+            try:
+                check_rate(model, args.rate)
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
+        return SimBackend(model, seed=args.seed, ideal_sensor=args.ideal_sensor, rate_hz=args.rate or 0.0)
     if args.backend == "fake":                  # scripted readings: no noise to switch off
         from runtime.fake_backend import FakeBackend
         return FakeBackend(model)
@@ -197,6 +211,10 @@ def _main(args, comp, trace_path, plot_out) -> int:
     except BaseException:
         trace.close()
         raise
+    from runtime.trace import header, loop_text
+    trace.write(**header(backend, seed=args.seed))
+    if not args.json:
+        print(loop_text(backend), flush=True)
     for w in getattr(backend, "warnings", ()):        # what the cell does differently from its model
         print(f"tal run: warning: {w}", file=sys.stderr)
         trace.write(t=0.0, line=0, prim="", event="warning", message=w)
@@ -227,9 +245,11 @@ def _main(args, comp, trace_path, plot_out) -> int:
 
 def _json(args, backend, res, faults) -> dict:
     from runtime.scheduler import Status
+    from runtime.trace import header
     recovery = res.last_recovery
     return {"ok": res.ok, "backend": backend.name, "seed": args.seed,
             "idealised": list(getattr(backend, "idealised", ())),
+            "control_loop": {k: header(backend)[k] for k in ("rate_hz", "cycle_s", "rate_source", "line_bound_hz")},
             "tasks": [r.to_dict() for r in res.steps],        # each task's last try
             "not_run": [{"line": o.line, "source": o.source} for o in res.outcomes
                         if o.status in (Status.NOT_RUN, Status.SKIPPED)],

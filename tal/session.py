@@ -34,7 +34,7 @@ from runtime.executor import ASMFREE, MATFAIL, Executor, StepResult
 from runtime.sourcefile import SourceFileError, read_source, source_lines
 from runtime.interrupts import Terminated
 from runtime.recovery import RecoveryReport
-from runtime.trace import Trace
+from runtime.trace import Trace, header
 from tal.checker import Checker, Task
 from tal.diagnostics import Diagnostic, Span, sort_key
 from tal.parser import parse
@@ -128,6 +128,7 @@ class Session:
             self._backend.close()
             self._backend = None
         self._backend = self.make_backend(self.cell)
+        self.trace.write(**header(self._backend))         # what the loop is, for what follows
         self.executor = Executor(self.cell, self.backend, self.trace, strategy=self.strategy)
         self.lines: list[str] = []          # every instruction typed; the checker reads sources here
         self.checker = Checker(self.cell, self.lines)
@@ -152,6 +153,7 @@ class Session:
         self.trace.close()
         self.trace = new
         self.executor.trace = new
+        new.write(**header(self.backend))
 
     def _refuse_an_input(self, path: str, what: str, also=()) -> None:
         """SessionError when path is a file the session reads (the cell model, a program it

@@ -3,11 +3,14 @@
 The serial backend (runtime.devices.backend) paces one servo cycle to
 cycle_time(arm_baud, sensor_baud): a relative MOVE on the arm's line beside
 the newest record on the sensor's, plus the motion and a margin. The bench
-runs the simulated controller at that rate by default, so a strategy meets
-the loop the real cell gives it. `bound_hz` is the pure line bound that
+and the sim backend (tal run, tal repl) run the simulated controller at that
+rate by default (control_rate()), so a strategy meets the loop the real cell
+gives it. `bound_hz` is the pure line bound that
 `tal emulate --measure-control` prints (runtime.emulators.control_rate).
 """
 from __future__ import annotations
+
+import math
 
 BITS_PER_BYTE = 10
 
@@ -29,3 +32,52 @@ def loop_rate(arm_baud: int, sensor_baud: int) -> dict:
 def cell_loop_rate(cell) -> dict:
     """loop_rate() of a cell model's [lines]."""
     return loop_rate(cell.lines.arm_baud, cell.lines.sensor_baud)
+
+
+def rate_range(sensor) -> tuple[float, float]:
+    """The loop rates a cell's sensor can feed (Hz): from the FS6-120A's slowest data rate (its
+    RATE_RANGE_HZ; 1 Hz for another sensor) up to the sensor's data rate in the cell model."""
+    low = 1.8 if sensor.kind == "fs6-120a" else 1.0
+    return low, float(sensor.rate_hz)
+
+
+def check_rate(cell, rate_hz: float) -> None:
+    """ValueError (with words) unless rate_hz is a loop rate the cell's sensor can feed."""
+    low, high = rate_range(cell.sensor)
+    if not (math.isfinite(rate_hz) and low <= rate_hz <= high):
+        raise ValueError(f"--rate {rate_hz:g}: give a loop rate from {low:g} to {high:g} Hz "
+                         f"(what the cell's {cell.sensor.kind} sensor can feed)")
+
+
+def control_rate(cell, rate_hz: float = 0.0) -> dict:
+    """The simulated controller's loop rate for a cell model (the bench and the sim backend both
+    run at it): `rate_hz` when given (the --rate override), else the serial backend's paced cycle
+    for the cell's [lines] (a SIR-1 and an FS6-120A: serial lines in the loop), else, with no
+    serial line in the loop (the UR5e), the sensor's data rate.
+
+    {"rate_hz", "rate_source", "paced_hz", "bound_hz", "arm_baud", "sensor_baud", "idealised"}:
+    `idealised` names a rate above what the cell's lines allow (better than the cell can do).
+    ValueError when the rate is not one the cell's sensor can feed."""
+    from runtime.robots.sir1_robot import sir1_model_of
+    serial = sir1_model_of(cell.robot) is not None and cell.sensor.kind == "fs6-120a"
+    if serial:
+        lines = cell_loop_rate(cell)
+    else:
+        lines = {"paced_hz": cell.sensor.rate_hz, "bound_hz": cell.sensor.rate_hz,
+                 "arm_baud": None, "sensor_baud": None}
+    if rate_hz:
+        rate, source = float(rate_hz), "--rate"
+    elif serial:
+        rate = lines["paced_hz"]
+        source = (f"cell lines {lines['arm_baud']}/{lines['sensor_baud']} baud (arm/sensor): the serial "
+                  f"backend's paced cycle; line bound {lines['bound_hz']:.1f} Hz")
+    else:
+        rate = lines["paced_hz"]
+        source = f"the {cell.robot.name}'s controller at its sensor's {rate:g} Hz"
+    check_rate(cell, rate)
+    ideal = []
+    if rate_hz and rate > lines["bound_hz"] + 1e-9:
+        ideal.append(f"loop {rate:g} Hz above what the cell's lines allow ({lines['bound_hz']:.1f} Hz)")
+    return {"rate_hz": rate, "rate_source": source, "paced_hz": lines["paced_hz"],
+            "bound_hz": lines["bound_hz"], "arm_baud": lines["arm_baud"],
+            "sensor_baud": lines["sensor_baud"], "idealised": ideal}

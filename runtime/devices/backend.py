@@ -187,6 +187,8 @@ class SerialBackend(Backend):
             self.close()
             raise
         self.cycle_s = cycle_time(self.arm.baud, self.fs.baud)
+        self.loop = {"rate_hz": 1.0 / self.cycle_s,
+                     "rate_source": f"the lines as opened, {self.arm.baud}/{self.fs.baud} baud (arm/sensor): the paced cycle"}
 
     # ------------------------------------------------------------ opening
     def _open(self, sensor_rate: int | None) -> None:

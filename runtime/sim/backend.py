@@ -28,18 +28,28 @@ SETTLE_MAX_S = 1.0
 class SimBackend(Backend):
     name = "sim"
 
-    def __init__(self, model, seed: int = 0, sim: SimCell | None = None, ideal_sensor: bool = False):
+    def __init__(self, model, seed: int = 0, sim: SimCell | None = None, ideal_sensor: bool = False,
+                 rate_hz: float = 0.0):
         """The sensor has the cell model's real noise and drift (seeded by `seed`);
-        `ideal_sensor` (IDEALISED, said in `idealised`) drops both. A `sim` given is used as built."""
+        `ideal_sensor` (IDEALISED, said in `idealised`) drops both. A `sim` given is used as built.
+        The host's control loop (servo, guarded and mating cycles) runs at the rate the cell's
+        lines allow, as the bench's (runtime.control.loop_rate.control_rate; `loop` says which and
+        why); `rate_hz` overrides it, IDEALISED when above what the lines allow. ValueError for a
+        rate the sensor cannot feed."""
+        from runtime.control.loop_rate import control_rate
         self.model = model
+        self.loop = control_rate(model, rate_hz)
         self.idealised = ["noise-free sensor (no noise, no drift)"] if ideal_sensor and sim is None else []
+        self.idealised += self.loop["idealised"]
         if sim is None:
             noise, drift, _ = (0.0, 0.0, "") if ideal_sensor else real_noise(model.sensor)
             sim = SimCell.from_cell(model, seed=seed, sensor_noise_counts=noise)
             sim.sensor.drift_counts = drift
         self.sim = sim
         self.robot = self.sim.robot
-        self.cycle_s = 1.0 / model.sensor.rate_hz
+        self.cycle_s = 1.0 / self.loop["rate_hz"]
+        # what the arm's own controller interpolates (free motion, holding still): the sensor's period
+        self.motion_step_s = 1.0 / model.sensor.rate_hz
         self.force_range_n = model.sensor.force_range_n
         self.torque_range_nm = model.sensor.torque_range_nm
         self.limits = Limits.of(model, self.force_range_n, self.torque_range_nm)   # CellError on NaN/inf
@@ -107,9 +117,9 @@ class SimBackend(Backend):
 
     def wait(self, seconds: float) -> None:
         """The cell's time goes by, the arm holding where it is (the belt moves every cycle)."""
-        n = max(0, math.ceil(seconds / self.cycle_s - 1e-9))
+        n = max(0, math.ceil(seconds / self.motion_step_s - 1e-9))
         for _ in range(n):
-            self.sim.advance(self.cycle_s)
+            self.sim.advance(self.motion_step_s)
 
     def flange(self) -> np.ndarray:
         return self.robot.forward(self.sim.joint_targets_deg())
@@ -122,7 +132,8 @@ class SimBackend(Backend):
 
     def move_flange(self, pose, speed_mm_s: float, force_limit_n: float) -> None:
         """Joint-interpolated point-to-point motion (as the SIR-1's controller moves), the sensor
-        read every control cycle: an unexpected contact beyond force_limit_n stops it there."""
+        read every sensor period (the controller interpolates; the host's loop is not in it): an
+        unexpected contact beyond force_limit_n stops it there."""
         pose = np.asarray(pose, dtype=float)
         goal = self._joints(pose)
         start = self.sim.joint_targets_deg()
@@ -130,16 +141,16 @@ class SimBackend(Backend):
         dist = math.dist(here[:3, 3], pose[:3, 3])
         turn = float(np.max(np.abs(goal - start)))
         duration = max(0.1, dist / max(speed_mm_s, 1e-3), turn / 90.0)   # ≤ 90°/s on any joint
-        n = max(1, math.ceil(duration / self.cycle_s))
+        n = max(1, math.ceil(duration / self.motion_step_s))
         for i in range(1, n + 1):
             a = 0.5 - 0.5 * math.cos(math.pi * i / n)
             self.sim.command_joints_deg(start + a * (goal - start))
-            self.sim.advance(self.cycle_s)
+            self.sim.advance(self.motion_step_s)
             self._watch(force_limit_n)
         # settle: until every joint is within SETTLE_DEG of its target (at most SETTLE_MAX_S), as
         # the SIR-1's controller answers a MOVE only when its motors have arrived
-        for _ in range(max(1, round(SETTLE_MAX_S / self.cycle_s))):
-            self.sim.advance(self.cycle_s)
+        for _ in range(max(1, round(SETTLE_MAX_S / self.motion_step_s))):
+            self.sim.advance(self.motion_step_s)
             self._watch(force_limit_n)
             if float(np.max(np.abs(self.sim.arm_joints_deg() - goal))) < SETTLE_DEG:
                 break
@@ -226,7 +237,7 @@ class _LimitedMatingIO(SimMatingIO):
 
     def __init__(self, backend: SimBackend, peg_side: str, hole_side: str):
         self._backend = backend
-        super().__init__(backend.sim, peg_side, hole_side)
+        super().__init__(backend.sim, peg_side, hole_side, cycle_s=backend.cycle_s)
 
     def move(self, *args, **kw) -> None:
         super().move(*args, **kw)
