@@ -106,8 +106,12 @@ def header(backend, **extra) -> dict:
             "line_bound_hz": loop.get("bound_hz"), "idealised": list(getattr(backend, "idealised", ())), **extra}
 
 
-def loop_text(backend) -> str:
-    """One line naming the control loop a run has (its header, printed)."""
+def loop_text(backend, short: bool = False) -> str:
+    """The control loop a run has, in words (its header, printed); `short`: the rate and the
+    source's first words, IDEALISED when it is (a summary's end)."""
     h = header(backend)
     rate = "of unknown rate" if h["rate_hz"] is None else f"{h['rate_hz']:.1f} Hz"
-    return f"control loop {rate}, from {h['rate_source']}"
+    if not short:
+        return f"control loop {rate}, from {h['rate_source']}"
+    ideal = any(w.startswith("loop ") for w in h["idealised"])
+    return f"loop {rate} ({h['rate_source'].split(' (')[0]}{', IDEALISED' if ideal else ''})"

@@ -213,8 +213,7 @@ def _main(args, comp, trace_path, plot_out) -> int:
         raise
     from runtime.trace import header, loop_text
     trace.write(**header(backend, seed=args.seed))
-    if not args.json:
-        print(loop_text(backend), flush=True)
+    print(f"tal run: {loop_text(backend)}", file=sys.stderr)       # beside the warnings: stdout is the results
     for w in getattr(backend, "warnings", ()):        # what the cell does differently from its model
         print(f"tal run: warning: {w}", file=sys.stderr)
         trace.write(t=0.0, line=0, prim="", event="warning", message=w)
@@ -236,7 +235,7 @@ def _main(args, comp, trace_path, plot_out) -> int:
     if args.json:
         print(json.dumps(_json(args, backend, res, faults)))
     else:
-        print(_summary(args, comp, res))
+        print(_summary(args, comp, res, loop_text(backend, short=True)))
     if args.plot is not None:
         _plot(trace_path, plot_out or args.plot or (str(trace_path)[: -len(".jsonl")] if str(trace_path).endswith(".jsonl")
                                                      else str(trace_path)) + ".png")
@@ -266,13 +265,14 @@ def _json(args, backend, res, faults) -> dict:
             "inject": [f.text() for f in faults], "injected": res.injected}
 
 
-def _summary(args, comp, res) -> str:
-    """The old one line (tasks ASMFREE, cell and wall time), and what the scheduler did when it did something."""
+def _summary(args, comp, res, loop: str = "") -> str:
+    """The old one line (tasks ASMFREE, cell and wall time), the control loop, and what the scheduler
+    did when it did something."""
     from runtime.scheduler import Status
     done = res.count(Status.DONE)
     total = len(comp.plan.steps) * res.asked
     not_run = res.count(Status.NOT_RUN) + (res.asked - len(res.products)) * len(comp.plan.steps)
-    extra = []
+    extra = [loop] if loop else []
     if res.reschedules:
         extra.append(f"{len(res.tries)} tries, {res.reschedules} rescheduled")
     if res.count(Status.SKIPPED):

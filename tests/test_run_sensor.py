@@ -79,5 +79,6 @@ def test_tal_run_says_idealised_in_its_output_and_trace(tmp_path, capsys):
     assert code == 0, err
     assert "tal run: IDEALISED: noise-free sensor" in err
     assert json.loads(out)["idealised"] == ["noise-free sensor (no noise, no drift)"]
-    first = json.loads(trace.read_text().splitlines()[0])
+    head, first = (json.loads(r) for r in trace.read_text().splitlines()[:2])
+    assert head["event"] == "header" and head["idealised"] == ["noise-free sensor (no noise, no drift)"]
     assert first["event"] == "idealised"

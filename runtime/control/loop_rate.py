@@ -46,7 +46,7 @@ def check_rate(cell, rate_hz: float) -> None:
     low, high = rate_range(cell.sensor)
     if not (math.isfinite(rate_hz) and low <= rate_hz <= high):
         raise ValueError(f"--rate {rate_hz:g}: give a loop rate from {low:g} to {high:g} Hz "
-                         f"(what the cell's {cell.sensor.kind} sensor can feed)")
+                         f"(the cell's {cell.sensor.kind} sensor: its data rate bounds the loop)")
 
 
 def control_rate(cell, rate_hz: float = 0.0) -> dict:

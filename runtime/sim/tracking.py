@@ -59,7 +59,9 @@ def track_and_grasp(backend, obj: str, grant, t_pick: float, belt) -> tuple[bool
         backend.servo_flange(cmd)
         if obj not in belt.riders:                              # off the end (or taken away)
             return False, _info("fell off the end of the belt", t_arrive, t_pick, closing_at, backend)
-        matched = s >= RAMP_S and n <= MATCHED_MM
+        # matched: the command sent is on the prediction (what is left of the gap after this step; the
+        # gap before it also holds the part's own advance in a cycle, 1.6 mm at 18.6 Hz and 30 mm/s)
+        matched = s >= RAMP_S and max(0.0, n - step) <= MATCHED_MM
         if closing_at is None and matched:
             closing_at = backend.time_s()
         if closing_at is not None and backend.time_s() >= closing_at + CLOSE_S - 1e-9:
