@@ -112,7 +112,9 @@ def make_backend(args, model):
     if not (args.arm and args.sensor):
         raise UsageError("--backend serial needs --arm URL and --sensor URL")
     from runtime.devices.backend import SerialBackend
-    return SerialBackend(model, arm_url=args.arm, sensor_url=args.sensor, presenter_url=args.presenter)
+    # the lines at the cell model's [lines] speeds: the loop the sim backend and the bench run at too
+    return SerialBackend(model, arm_url=args.arm, sensor_url=args.sensor, presenter_url=args.presenter,
+                         arm_baud=int(model.lines.arm_baud), sensor_rate=int(model.lines.sensor_baud))
 
 
 def open_failure(args, exc) -> str:

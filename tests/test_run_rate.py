@@ -8,7 +8,7 @@ import math
 import pytest
 
 from runtime.bench import SimTrialFactory
-from runtime.control.loop_rate import cell_loop_rate, control_rate
+from runtime.control.loop_rate import cell_loop_rate, check_rate, control_rate
 from runtime.sim.backend import SimBackend
 from runtime.sim.cell import SimCell
 from tests.cli_util import run_cli
@@ -49,7 +49,10 @@ def test_a_rate_asked_is_used_and_idealised_only_above_the_lines_bound(thesis_ce
     fast = _backend(thesis_cell, rate_hz=240.0)
     assert fast.cycle_s == pytest.approx(1 / 240)
     assert fast.idealised == ["loop 240 Hz above what the cell's lines allow (21.3 Hz)"]
-    for bad in (0.0, -5.0, 1.0, 241.0, math.inf, math.nan):
+    for bad in (0.0, -5.0, 1.0, 241.0, math.inf, math.nan):       # what --rate may not be (0: not given)
+        with pytest.raises(ValueError, match="give a loop rate from 1.8 to 240 Hz"):
+            check_rate(thesis_cell, bad)
+    for bad in (-5.0, 241.0, math.nan):
         with pytest.raises(ValueError, match="give a loop rate from 1.8 to 240 Hz"):
             control_rate(thesis_cell, bad)
 
@@ -62,7 +65,7 @@ def test_run_reports_the_default_loop_in_its_header_json_and_trace(tmp_path, cap
     assert loop["rate_hz"] == pytest.approx(18.55, abs=0.05) and loop["rate_source"].startswith("cell lines 9600/9600")
     head = json.loads(trace.read_text().splitlines()[0])
     assert head["event"] == "header" and head["backend"] == "sim" and head["rate_hz"] == pytest.approx(loop["rate_hz"])
-    assert head["cycle_s"] == pytest.approx(1 / loop["rate_hz"]) and head["idealised"] == []
+    assert head["cycle_s"] == pytest.approx(1 / loop["rate_hz"], rel=1e-4) and head["idealised"] == []  # 6 digits
     # the cycle records are that far apart in cell time
     ts = [json.loads(r)["t"] for r in trace.read_text().splitlines() if '"event":"cycle"' in r]
     steps = [b - a for a, b in zip(ts, ts[1:]) if b > a]
