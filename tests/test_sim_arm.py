@@ -20,7 +20,7 @@ def test_mujoco_chain_is_the_dh_model(small):
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform(-150, 150, 5)
-        d.qpos[small._jnt_qpos] = np.radians(q)
+        d.qpos[small.arm_qpos_slots()] = np.radians(q)
         for j in small._arm.backlash:
             d.qpos[m.joint(j).qposadr[0]] = 0.0
         mujoco.mj_kinematics(m, d)
@@ -53,7 +53,7 @@ def test_servos_hold_the_commanded_pose_against_gravity(small):
 def _grip_shift(sim, force):
     """Grip point displacement (mm) under a steady force (N) at the grip point."""
     m, d = sim.model, sim.data
-    sid, wb = m.site("grip").id, sim._wrist_body
+    sid, wb = m.site("grip").id, sim.flange_body()
     sim.advance(0.2)
     p0 = d.site_xpos[sid].copy()
     d.xfrc_applied[wb, :3] = force

@@ -64,7 +64,7 @@ def test_peg_resting_on_the_block_reads_its_weight(sim, thesis_cell):
     place_free(sim, PEG, face @ G.translate(0, 0, 22.5))
     sim.advance(0.3)
     weight = thesis_cell.objects[PEG].mass_kg * G_ACC
-    true = sim.true_load() - sim._dead_load
+    true = sim.true_load() - sim.dead_load()
     assert true[2] == pytest.approx(-weight, rel=0.01)
     assert sim.sensor_wrench()[2] == pytest.approx(round(-weight, 1), abs=1e-9)
     r = (G.inverse(thesis_cell.T_S_B.matrix()) @ face)[:3, 3] * MM
@@ -73,7 +73,7 @@ def test_peg_resting_on_the_block_reads_its_weight(sim, thesis_cell):
     so = sim.sim_object(PEG)
     sim.data.xfrc_applied[so.body, 2] = -10.0
     sim.advance(0.2)
-    assert (sim.true_load() - sim._dead_load)[2] == pytest.approx(-(weight + 10.0), rel=0.01)
+    assert (sim.true_load() - sim.dead_load())[2] == pytest.approx(-(weight + 10.0), rel=0.01)
     assert sim.penetration_um() < 3.0
     assert sim.warnings() == {}
 
@@ -174,7 +174,7 @@ def test_chamfer_surface_is_a_45_degree_cone(sim, thesis_cell):
     T_H = _to_m(thesis_cell.side_in_base(HOLE))
     m, d = sim.model, sim.data
     so = place_free(sim, PEG, thesis_cell.side_in_base(HOLE) @ G.translate(3.0, 0, 30.0))
-    sim._turn_holes()
+    sim.turn_holes()
     mujoco.mj_forward(m, d)
     gid = np.zeros(1, np.int32)
     for r in np.arange(R + 0.05, R + c + 1.0, 0.1):

@@ -68,7 +68,7 @@ def two_point_contact(cell, tilt_deg):
     side = cell.sides[HOLE]
     D, d, c = side.diameter_mm, cell.objects["PEG3"].diameter_mm, side.chamfer_mm
     geoms = set(sim.sim_object("PEG3").geoms)
-    T_H = sim._holes[0].T
+    T_H = sim.hole_frame_m(HOLE)
     worst = 0.0
     while io.depth_mm() < 14.0:
         io.move(0, 0, -1.0 * io.cycle_s)                 # 1 mm/s: 4 µm a cycle

@@ -315,7 +315,7 @@ def _home_qpos(state):
     from runtime.sim.cell import SimCell
     sim = SimCell.from_cell(load_cell(os.path.join(ROOT, "programs", "cells", "thesis.toml")), seed=0)
     qpos = np.array(state["qpos"])
-    qpos[sim._jnt_qpos] = np.radians(state["home"])
+    qpos[sim.arm_qpos_slots()] = np.radians(state["home"])
     return list(qpos)
 
 

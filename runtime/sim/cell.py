@@ -420,6 +420,30 @@ class SimCell:
         """Put a free part at this pose (4x4, metres, world), at rest: for scenes set up by hand."""
         self._place(so, T_m)
 
+    # the model's own slots and frames, for tests and tools that pose or probe the model by hand
+    def arm_qpos_slots(self) -> np.ndarray:
+        """The arm joints' indices in MjData.qpos, in joint order."""
+        return self._jnt_qpos.copy()
+
+    def flange_body(self) -> int:
+        """The MuJoCo body of the flange (hand_pose's frame)."""
+        return int(self._wrist_body)
+
+    def hole_frame_m(self, side: str, index: int = 0) -> np.ndarray:
+        """A simulated hole's frame {H} in the world (4×4, m): what its rings are built in."""
+        h = next((h for h in self._holes if h.side == side and h.index == index), None)
+        if h is None:
+            raise SimError(f"no hole {side} (index {index}) in the simulated cell")
+        return h.T.copy()
+
+    def dead_load(self) -> np.ndarray:
+        """The sensor-mounted parts' own weight as the sensor bears it, in {S}: true_load with nothing touching."""
+        return self._dead_load.copy()
+
+    def turn_holes(self) -> None:
+        """Turn the holes' rings to the parts now (as each sensor period does): after a hand-made scene."""
+        self._turn_holes()
+
     def _object(self, name: str) -> SimObject:
         so = self._objects.get(name)
         if so is None:
