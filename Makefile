@@ -39,8 +39,10 @@ setup: $(STAMP) system-deps
 run: $(STAMP) system-deps
 	$(VENV)/bin/tal run programs/demo.tal --trace demo.trace.jsonl
 
+# the default selection on every core (pytest-xdist; worksteal evens out the long tests); `pytest FILE`
+# alone still runs in one process
 test: $(STAMP) system-deps
-	$(PY) -m pytest -m "not slow" --durations=15
+	$(PY) -m pytest -m "not slow" -n auto --dist worksteal --durations=15
 
 test-all: $(STAMP) system-deps
 	$(PY) -m pytest
