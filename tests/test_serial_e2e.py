@@ -79,11 +79,11 @@ def same_assembly(program, tmp_path, seed=3, timeout_s=300):
                                     timeout_s=timeout_s)
     finally:
         emu.stop()
+    failed = [(t["line"], t["failure"], t["detail"]) for t in serial.get("tasks", []) if not t["ok"]]
+    assert rc_sim == 0 and sim["ok"], sim
+    assert rc == 0 and serial["ok"] and serial["backend"] == "serial", failed or serial
     print(f"\n{os.path.basename(program)}: serial {wall:.1f} s wall ({serial['time_s']:.1f} s cell), "
           f"sim {sim_wall:.1f} s wall ({sim['time_s']:.1f} s cell)")
-    failed = [(t["line"], t["failure"], t["detail"]) for t in serial["tasks"] if not t["ok"]]
-    assert rc_sim == 0 and sim["ok"], sim
-    assert rc == 0 and serial["ok"] and serial["backend"] == "serial", failed
     assert [t["robstate"] for t in serial["tasks"]] == [t["robstate"] for t in sim["tasks"]]
     assert [t["line"] for t in serial["tasks"]] == [t["line"] for t in sim["tasks"]]
     for s, r in zip(serial["tasks"], sim["tasks"]):
