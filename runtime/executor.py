@@ -288,10 +288,10 @@ class Executor:
         relieved = False
         while route and route[-1].guarded:
             wp = route.pop()
+            goal = wp.flange            # set first: a pull-out that stops still backs off to it
             try:
                 if isinstance(wp.prim, P.Insert) and held is not None:
                     self._pull_out(wp.prim)
-                goal = wp.flange
                 if isinstance(wp.prim, P.Screw):      # a stroke's roll is not retraced the short way round
                     goal = np.array(wp.flange, dtype=float)           # (it may cross the roll's range):
                     goal[:3, :3] = np.asarray(self.cell.flange())[:3, :3]   # backed off as the wrist is

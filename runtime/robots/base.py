@@ -97,11 +97,25 @@ class Sourced:
 
 
 @dataclass(frozen=True)
+class LinkShape:
+    """A solid of one link, for contact: a capsule or a cylinder of `radius_mm` from `from_mm` to
+    `to_mm`, in D-H frame `link` (the frame joint `link` turns, at the link's far end, as com_mm)."""
+
+    link: int                                   # 1-based
+    name: str
+    kind: str                                   # "capsule" | "cylinder"
+    from_mm: tuple[float, float, float]
+    to_mm: tuple[float, float, float]
+    radius_mm: float
+
+
+@dataclass(frozen=True)
 class BodyData:
     """What the MuJoCo arm is built from: the D-H chain (body i carries joint i
     about its z axis and holds body i+1 at Tz(d)·Tx(a)·Rx(α)), link masses
     (kg) and centres of mass (mm, in D-H frame i), and the position servos:
-    stiffness on each joint (N·m/rad), damping ratio, reflected inertia."""
+    stiffness on each joint (N·m/rad), damping ratio, reflected inertia; and
+    the links' solids for contact (none: a visual arm)."""
 
     links: tuple[DHLink, ...]
     masses_kg: Sourced
@@ -109,6 +123,7 @@ class BodyData:
     servo_stiffness_nm_rad: Sourced
     servo_damping_ratio: float
     armature_kg_m2: Sourced
+    shapes: tuple[LinkShape, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

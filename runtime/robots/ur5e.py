@@ -47,8 +47,8 @@ from typing import Any, NoReturn
 import numpy as np
 import numpy.typing as npt
 
-from .base import (BodyData, DHLink, FloatArray, Flange, RobotBase, RobotDataError, Solution,
-                   Solutions, Sourced, Unreachable, finite_pose, finite_vector,
+from .base import (BodyData, DHLink, FloatArray, Flange, LinkShape, RobotBase, RobotDataError,
+                   Solution, Solutions, Sourced, Unreachable, finite_pose, finite_vector,
                    raise_violations)
 from .data import load_robot_data, read_robot_toml
 
@@ -137,7 +137,8 @@ class Ur5e(RobotBase):
                                            str(servo["source"]), assumed),
             servo_damping_ratio=float(servo["damping_ratio"]),
             armature_kg_m2=Sourced(tuple(float(v) for v in servo["armature_kg_m2"]),
-                                   str(servo["armature_source"]), True))
+                                   str(servo["armature_source"]), True),
+            shapes=tuple(_shape(r, src) for r in data.get("shapes", ())))
         if len(self.body.servo_stiffness_nm_rad.values) != 6 or len(self.body.armature_kg_m2.values) != 6:
             raise RobotDataError(f"{src}: [servo] needs 6 stiffness and 6 armature values")
         self._d1, self._a2, self._a3 = links[0].d_mm, links[1].a_mm, links[2].a_mm
@@ -284,6 +285,16 @@ class Ur5e(RobotBase):
                 return []
             choices.append(vals)
         return list(np.array(list(itertools.product(*choices))))
+
+
+def _shape(r: dict[str, Any], src: str) -> LinkShape:
+    """One [[shapes]] row: a link's solid for contact."""
+    link, kind, radius = int(r["link"]), str(r["kind"]), float(r["radius_mm"])
+    if not 1 <= link <= len(JOINT_NAMES) or kind not in ("capsule", "cylinder") or not radius > 0:
+        raise RobotDataError(f"{src}: [[shapes]] {r.get('name')!r}: link 1..6, kind capsule or cylinder, "
+                             "radius_mm > 0")
+    ends = [finite_vector(r[k], 3, f"{src}: [[shapes]] {k}") for k in ("from_mm", "to_mm")]
+    return LinkShape(link, str(r["name"]), kind, *(tuple(float(v) for v in e) for e in ends), radius)
 
 
 def load_ur5e(path: str | Path | None = None) -> Ur5e:

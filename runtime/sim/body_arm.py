@@ -11,8 +11,13 @@ on them can say so.
 
 The link masses sit at their centres of mass (at the link frame's origin when
 the robot gives none) and are carried by gravity compensation, as a real arm's
-servos carry them: the servo stiffness is what a contact force meets. The
-links are visual only (no collisions), as in arm.py.
+servos carry them: the servo stiffness is what a contact force meets.
+
+The links are solid where the robot's data give them shapes (Robot.body.shapes:
+capsules and cylinders in the D-H frames, massless): arm shapes (gripper.arm_kw)
+that meet the cell's fixed geometry and its placed parts, never one another nor
+a held part, so that any contact one makes is a collision (backend.py stops on
+it and names the shape). A robot without shapes has a visual arm.
 
 This is the generic arm. The SIR-1's simulated arm stays arm.py, which adds
 what D-H rows do not hold: its motors drive joint combinations (the elbow
@@ -25,8 +30,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from runtime.robots.base import Robot
+from runtime.robots.base import LinkShape, Robot
+from runtime.sim import gripper
 from runtime.sim import settings as S
+
+_SHAPE_KIND = {"capsule": mujoco.mjtGeom.mjGEOM_CAPSULE, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER}
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,19 @@ def _child_pose(link) -> tuple[list[float], list[float]]:
     return [a * np.cos(off), a * np.sin(off), d], _quat_rz_rx(link.theta_offset_deg, link.alpha_deg)
 
 
+def _add_shape(body, shape: LinkShape, child_pos, child_quat) -> None:
+    """A link's solid, given in D-H frame i, on body i (frame i is the child pose in it); massless:
+    the link's mass is at its centre of mass above."""
+    ends = []
+    for p in (shape.from_mm, shape.to_mm):
+        v = np.zeros(3)
+        mujoco.mju_rotVecQuat(v, np.asarray(p, dtype=float) / 1000.0, np.asarray(child_quat))
+        ends.extend(v + child_pos)
+    body.add_geom(name=shape.name, type=_SHAPE_KIND[shape.kind], fromto=[float(v) for v in ends],
+                  size=[shape.radius_mm / 1000.0, 0, 0], density=0.0, rgba=[0.55, 0.7, 0.85, 0.6],
+                  **gripper.arm_kw())
+
+
 def build_body_arm(spec: mujoco.MjSpec, robot: Robot, prefix: str = "arm") -> BodyArm:
     """Add `robot`'s arm to `spec` with its base frame {B} at the world origin."""
     body_data = robot.body
@@ -88,6 +109,8 @@ def build_body_arm(spec: mujoco.MjSpec, robot: Robot, prefix: str = "arm") -> Bo
         mujoco.mju_rotVecQuat(com, np.asarray(coms[i], dtype=float) / 1000.0, np.asarray(child_quat))
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], pos=list(com + child_pos),
                       mass=float(masses[i]), contype=0, conaffinity=0, group=1, rgba=[0.6, 0.65, 0.7, 1])
+        for shape in (s for s in body_data.shapes if s.link == i + 1):
+            _add_shape(body, shape, child_pos, child_quat)
         act = spec.add_actuator(name=f"{prefix}_m{i + 1}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=float(stiffness[i]), dampratio=float(body_data.servo_damping_ratio))
         joints.append(name)
