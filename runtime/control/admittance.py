@@ -56,9 +56,6 @@ from .supervisor import Abort, Supervisor
 from .yaw import YawRule
 
 
-NOISE_SIGMAS = 3.0          # a deadband this many σ of a noisy host reading (see _Run.__init__)
-
-
 @dataclass(frozen=True)
 class AdmittanceGains:
     k_axial_max_n_mm: float = 50.0      # stiffest arm expected along z
@@ -71,10 +68,6 @@ class AdmittanceGains:
     # 0.5 per 2 ms cycle acts on readings that lag the command by more than a cycle and
     # chatters (measured on the simulated UR5e: 40 s and 22 N for a 0.3 mm offset, against
     # 4.6 s and 4 N with the gain per second of 240 Hz).
-    # A reading older than settle_s (io.reading_lag_s: the UR5e host's 50 ms mean is 24 ms old)
-    # takes its place: a loop whose velocity ∝ force error at K = loop_gain/lag per second keeps
-    # a phase margin of 90° − K·lag ≈ 60°. At K = 0.5·240/s behind the 24 ms mean, the loops
-    # rang at 5 Hz, ±9 N (mult_peg_in_hole.tal on the UR5e, seed 0: 46 s, 417 yaw spells).
     settle_s: float = 1.0 / 240.0
     push_ratio: float = 1.0             # F_d = push_ratio · Fz_th1: a peg turning in the pads
                                         # needs the whole 8 N to slide (0.75 crawled at ~0.2 mm/s)
@@ -144,25 +137,11 @@ class _Run:
                     lateral_speed_mm_s=min(g.lateral_speed_mm_s, v),
                     back_speed_mm_s=min(g.back_speed_mm_s, v),
                     search_speed_mm_s=min(g.search_speed_mm_s, v))
-        # A host that averages a noisy sensor (the UR5e's) reads each channel with σ: the loops'
-        # deadbands and the search's block force stand NOISE_SIGMAS σ above it, so that the
-        # tilt and yaw loops do not integrate noise (they did: 183 yaw spells and a wedge at
-        # 1.75 mm, mult_peg_in_hole.tal on the UR5e, seed 0); none below the FS6-120A's counts.
-        noise = getattr(sup.io, "reading_noise", None)
-        self.noise_floor_nm = 0.0
-        if noise is not None:
-            k = NOISE_SIGMAS
-            g = replace(g, force_deadband_n=max(g.force_deadband_n, k * float(max(noise[:2]))),
-                        moment_deadband_nm=max(g.moment_deadband_nm, k * float(max(noise[3:5]))),
-                        search_block_n=g.search_block_n + k * float(max(noise[:2])))
-            self.noise_floor_nm = g.moment_deadband_nm
         self.sup, self.p, self.g = sup, p, g
         dt = sup.dt
         self.dt = dt
         self.f_d = g.push_ratio * p.fz_th1_n
-        settle = max(g.settle_s, float(getattr(sup.io, "reading_lag_s", 0.0) or 0.0))
-        self.gain_scale = min(1.0, dt / settle)             # per cycle (see settle_s)
-        gain = g.loop_gain * self.gain_scale
+        gain = g.loop_gain * min(1.0, dt / g.settle_s)       # per cycle (see settle_s)
         self.gz = gain / g.k_axial_max_n_mm                  # mm per N per cycle
         self.gxy = gain / g.k_lateral_max_n_mm
         self.grot = gain / g.k_tilt_max_nm_deg               # deg per N·m per cycle
@@ -181,8 +160,6 @@ class _Run:
         self.history: deque = deque(maxlen=self.stall_n)
         self.wf: Optional[np.ndarray] = None                  # low-passed wrench
         self.yaw = YawRule.of(sup.io, p)                      # a pin pattern's turn about the axis
-        if self.yaw is not None and noise is not None:
-            self.yaw.deadband_nm = max(self.yaw.deadband_nm, NOISE_SIGMAS * float(noise[5]))
         self._yawing = False
 
     # -- the main loop ------------------------------------------------------
@@ -222,7 +199,7 @@ class _Run:
         g, dt = self.g, self.dt
         push = -w[2]
         w = self._filtered(w)
-        m = max(0.0, float(np.hypot(w[3], w[4])) - self.noise_floor_nm)
+        m = float(np.hypot(w[3], w[4]))
         v_down = g.contact_speed_mm_s / (1.0 + m / g.moment_ref_nm)
         fade = (1.0 - g.feedforward_push_ratio) * f_d
         ff = v_down * dt * min(1.0, max(0.0, (f_d - push) / fade)) if fade > 0.0 else 0.0
@@ -246,7 +223,7 @@ class _Run:
             n_xy = float(np.hypot(*dxy))
             if n_xy > g.lateral_speed_mm_s * dt:     # the two together within SPEED too
                 dxy = dxy * (g.lateral_speed_mm_s * dt / n_xy)
-        drz = self.yaw.comply(w, dt, self.gain_scale) if self.yaw is not None else 0.0
+        drz = self.yaw.comply(w, dt) if self.yaw is not None else 0.0
         if drz and not self._yawing:
             self.sup.count("yaw")                    # one correction: a spell of turning
         self._yawing = bool(drz)

@@ -79,13 +79,12 @@ class YawRule:
         self.turned_deg += d
         return d
 
-    def comply(self, w, dt: float, gain_scale: float = 1.0) -> float:
-        """The admittance strategy's turn this cycle (degrees); `gain_scale` its loops' per-cycle
-        share of the loop gain (admittance.py's settle_s: a fast loop, or a late reading)."""
+    def comply(self, w, dt: float) -> float:
+        """The admittance strategy's turn this cycle (degrees)."""
         mo = -float(w[5])
         if abs(mo) <= self.deadband_nm:
             return 0.0
-        d = float(np.clip(gain_scale * self.loop_gain / self.k_yaw_max_nm_deg * mo, -self.speed_deg_s * dt, self.speed_deg_s * dt))
+        d = float(np.clip(self.loop_gain / self.k_yaw_max_nm_deg * mo, -self.speed_deg_s * dt, self.speed_deg_s * dt))
         d = float(np.clip(self.turned_deg + d, -self.max_deg, self.max_deg)) - self.turned_deg
         self.turned_deg += d
         return d

@@ -109,28 +109,6 @@ class SimMatingIO(MatingFrames):
         return self.sim.time
 
     @property
-    def reading_lag_s(self) -> float:
-        """How old what wrench() says is, on the mean: a host that averages its last n readings
-        (runtime/host_filter.py: the UR5e's 25) sees the load of (n − 1)/2 sensor periods ago."""
-        s = self.sim.sensor
-        return (max(1, int(getattr(s, "average", 1))) - 1) / 2 * s.period_s
-
-    @property
-    def reading_noise(self) -> np.ndarray | None:
-        """1σ of each channel of wrench() where the host averages a noisy sensor (the UR5e's), the
-        moments' share of the force noise through the lever to the tip included; None where it
-        does not (the FS6-120A: its strategies' deadbands are counts of its own resolution)."""
-        s = self.sim.sensor
-        n = int(getattr(s, "average", 1))
-        if n <= 1 or not s.noise_counts:
-            return None
-        sigma = np.asarray(s.sigma, float) * s.noise_counts / np.sqrt(n)
-        lever = s.frame_point_m                 # the tip, in {S} (m)
-        f = sigma[0]
-        m = [float(np.hypot(sigma[3 + k], f * np.hypot(*np.delete(lever, k)))) for k in range(3)]
-        return np.array([f, f, f, *m])
-
-    @property
     def pin_lever_mm(self) -> float:
         """How far the farthest pin of the part's end stands from the pattern's centre (0: one peg)."""
         pattern = self.sim.cell.sides[self.peg_side].pattern_mm or ()
