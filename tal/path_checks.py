@@ -30,6 +30,7 @@ import numpy as np
 from runtime import footprint, geometry, plan as P
 from runtime.jaws import jaw_width_mm
 from runtime.cellmodel import CellModel
+from tal import link_sweep
 from tal.checker import Task
 from tal.diagnostics import Diagnostic, Span
 
@@ -56,18 +57,20 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
     out: list[Diagnostic] = []
     tool = cell.tool.matrix()
     standing = _standing_key(world)          # the caches' key of `world`, renewed when it changes
+    # the joints the arm is at, for a robot whose links are solid (link_sweep.py): from its home
+    q = np.asarray(cell.robot.home_joints_deg, float) if link_sweep.has_shapes(cell.robot) else None
     for step in plan.steps:
         at_rest = settled.get(step.line)
         # a program repeats its instructions: the same step on the same standing parts, the same answer
         key = (id(cell), standing, open_half, tuple(P.text_less_line(p) for p in step.primitives),
-               None if at_rest is None else at_rest.tobytes())
+               None if at_rest is None else at_rest.tobytes(), None if q is None else np.round(q, 6).tobytes())
         memo = _STEPS.get(key)
         if memo is None:
             if len(_STEPS) > 20000:
                 _STEPS.clear()
             # the cell is kept with the answer, so that its id is not reused by another while cached
-            memo = _STEPS[key] = (cell, *_step(cell, world, standing, step, tool, open_half, at_rest))
-        _, hit, changes = memo
+            memo = _STEPS[key] = (cell, *_step(cell, world, standing, step, tool, open_half, at_rest, q))
+        _, hit, changes, q = memo
         for name, pose in changes:
             if pose is None:
                 world.pop(name, None)
@@ -77,20 +80,28 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
             standing = _standing_key(world)
         if hit:
             span = spans.get(step.line) or Span.point(step.line, 1)
-            out.append(Diagnostic(
-                f"the hand's path from the {hit[0]} pose to the {hit[1]} pose runs into {hit[2]}: {hit[3]}", span,
-                "plan the parts or the order so that the hand stays clear (a coarse check of the "
-                "straight path; the arm moves joint-interpolated)"))
+            if hit[0] == "hand":
+                out.append(Diagnostic(
+                    f"the hand's path from the {hit[1]} pose to the {hit[2]} pose runs into {hit[3]}: {hit[4]}", span,
+                    "plan the parts or the order so that the hand stays clear (a coarse check of the "
+                    "straight path; the arm moves joint-interpolated)"))
+            else:
+                out.append(Diagnostic(
+                    f"the {cell.robot.name}'s joint path from the {hit[1]} pose to the {hit[2]} pose runs into "
+                    f"{hit[3]}: {hit[4]}", span,
+                    "plan the poses or the parts so that the arm's links stay clear (the joints move "
+                    "together from one pose's nearest solution to the next)"))
     return out
 
 
 _STEPS: dict = {}           # steps already checked (bounded in path_diagnostics)
 
 
-def _step(cell, world: dict, standing, step, tool, open_half, at_rest):
-    """The first hit of the hand along one step's free paths, (from, to, what, why) or None, and the
-    changes the step makes to the standing parts, [(name, pose or None: taken away)]. `world` is
-    not changed (the caller applies the changes)."""
+def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
+    """The first hit along one step's free paths, ("hand" or "links", from, to, what, why) or None,
+    the changes the step makes to the standing parts, [(name, pose or None: taken away)], and
+    the joints it ends at (q: where it starts, None: links not checked). `world` is not changed
+    (the caller applies the changes)."""
     world, changes = dict(world), []
     held, grasp, part_in_grip, last, last_why, released = None, None, None, None, "", None
     hit = None
@@ -105,7 +116,15 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest):
             if last is not None and hit is None:
                 h = _segment(cell, world, standing, last, T, tool, held, grasp, open_half, picked, leaving)
                 if h:
-                    hit = (last_why, prim.why, h[0], h[1])
+                    hit = ("hand", last_why, prim.why, h[0], h[1])
+            qn = link_sweep.joints_to(cell.robot, T, q)
+            if qn is not None and hit is None:
+                h = link_sweep.sweep_hit(cell.robot, world, cell, q, qn, skip={held, picked})
+                if h:
+                    hit = ("links", last_why or "start", prim.why or "free", h[1],
+                           f"its {h[0].replace('_', ' ')} would be {h[2]:.1f} mm into it, the joints at "
+                           f"({', '.join(f'{v:.1f}' for v in h[3])})°")
+            q = qn if qn is not None else q
             last, last_why = T, prim.why or "free"
         elif kind is P.Grasp:
             held = prim.obj
@@ -121,6 +140,8 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest):
             if kind is P.Insert:
                 d = -cell.side_in_base(prim.hole_side)[:3, 2]
             last = geometry.translate(*(d / (np.linalg.norm(d) or 1.0) * dist)) @ last
+            qn = link_sweep.joints_to(cell.robot, last, q)
+            q = qn if qn is not None else q
         elif kind is P.Release:
             if held is not None and last is not None and part_in_grip is not None:
                 released = (held, last @ tool @ part_in_grip)
@@ -140,7 +161,7 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest):
                 else:
                     world[prim.obj] = change[1]
                 standing = _standing_key(world)
-    return hit, changes
+    return hit, changes, q
 
 
 def _standing_key(world: dict) -> tuple:
