@@ -134,3 +134,25 @@ def test_sim_the_issue_crimp_then_a_good_one(thesis_cell):
         assert s.submit("CRIP_SHT SHEET1 SHEET1_SIDE1 AGAINST BLOCKS_SIDE3 GUARDED FORCETHR.EQ. 20 N DWELL.EQ. 0.5 s").ok
     finally:
         s.close()
+
+
+def test_a_pull_out_stopped_by_a_limit_lets_the_part_go_where_it_stuck_and_backs_off(monkeypatch):
+    # was: UnboundLocalError (the back-off's goal was set after the pull-out), a traceback from
+    # tal run (mult_peg_in_hole.tal on the UR5e: a wedged FORK's pull-out reached 48.2 N)
+    from runtime.cell import SafetyStop
+    from runtime.scheduler.inject import Fault, FaultyCell
+    comp = compile_file(str(ROOT / "programs" / "examples" / "simp_peg_in_hole.tal"))
+    step = comp.plan.steps[0]
+    cell = FaultyCell(FakeBackend(comp.cell), [Fault(step.line, "matfail", (1,), 300)])   # in the INSERT
+    cell.arm(1, step.line, 1)
+    ex = Executor(comp.cell, cell)
+    r = ex.run_step(step)
+    assert r.robstate == MATFAIL and cell.held == "PEG3", r.detail
+    stuck_at = cell.pose()
+
+    def stuck(prim):
+        raise SafetyStop("force_limit", "|F| = 48.2 N in the mating (limit 48 N)")
+    monkeypatch.setattr(ex, "_pull_out", stuck)
+    rep = ex.recover(r)
+    assert "let go where it stuck" in rep.left["PEG3"] and "48.2 N" in rep.left["PEG3"], rep.left
+    assert cell.held is None and cell.pose()[2] > stuck_at[2] + 1.0          # backed off without it
