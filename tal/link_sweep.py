@@ -141,9 +141,9 @@ def sweep_hit(robot, world: dict, cell, qa: np.ndarray, qb: np.ndarray, skip=())
         near = np.flatnonzero(np.linalg.norm(flat - pose[:3, 3], axis=1) <= reach)
         if not len(near):
             continue
-        depth = np.full(len(flat), -np.inf)
-        depth[near] = _depth(obj, pose, flat[near], radii[near % k])
-        depth = depth.reshape(n + 1, k)
+        flat_depth = np.full(len(flat), -np.inf)
+        flat_depth[near] = _depth(obj, pose, flat[near], radii[near % k])
+        depth = flat_depth.reshape(n + 1, k)
         hits = np.flatnonzero(depth.max(axis=1) > TOL_MM)
         if len(hits) and (best is None or hits[0] < best[0]):
             sphere = int(np.argmax(depth[hits[0]]))

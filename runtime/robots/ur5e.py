@@ -293,8 +293,9 @@ def _shape(r: dict[str, Any], src: str) -> LinkShape:
     if not 1 <= link <= len(JOINT_NAMES) or kind not in ("capsule", "cylinder") or not radius > 0:
         raise RobotDataError(f"{src}: [[shapes]] {r.get('name')!r}: link 1..6, kind capsule or cylinder, "
                              "radius_mm > 0")
-    ends = [finite_vector(r[k], 3, f"{src}: [[shapes]] {k}") for k in ("from_mm", "to_mm")]
-    return LinkShape(link, str(r["name"]), kind, *(tuple(float(v) for v in e) for e in ends), radius)
+    a, b = (finite_vector(r[k], 3, f"{src}: [[shapes]] {k}") for k in ("from_mm", "to_mm"))
+    return LinkShape(link, str(r["name"]), kind, (float(a[0]), float(a[1]), float(a[2])),
+                     (float(b[0]), float(b[1]), float(b[2])), radius)
 
 
 def load_ur5e(path: str | Path | None = None) -> Ur5e:
