@@ -19,7 +19,9 @@ What it does not catch:
     between two samples;
   * the joint path of motions the plan does not hold: the flip station's steps, the
     executor's recoveries and searches, the strategies' corrections in contact; after a
-    flip the path goes on from the joints before it;
+    flip the path goes on from the joints before it, so it misses what flip_over.tal does
+    on the UR5e cell: from the station the transfer's nearest solution is the other
+    shoulder branch, and the elbow comes down on LOCPIN1 (the simulator stops it);
   * the SIR-1's links: sir1.toml gives no shapes (the simulator's arm.py has them);
   * the conveyor and parts on it (they are not standing parts of the cell model).
 """
