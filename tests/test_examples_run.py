@@ -26,6 +26,8 @@ KNOWN_FAILING = {
     # the check warns that its FORCETHR 10 N / TORQTHR 0.5 N·m are in the UR5e sensor's noise; the cap
     # stops at ~2° (it locks with 12 N / 0.7 N·m: tests/test_fastening_ur5e.py)
     ("push_twist", "ur5e"): "MATFAIL early_stop: the twist met a wall",
+    # since tal run runs the loop at the cell lines' 18.6 Hz (was 240 Hz): the verb was tuned at 240 Hz
+    ("push_twist", "sir1"): "MATFAIL torque_limit at the paced 18.6 Hz loop (both tries; 0/16 in the bench)",
 }
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 

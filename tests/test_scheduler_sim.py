@@ -15,7 +15,8 @@ EX = ROOT / "programs" / "examples"
 
 def test_an_injected_matfail_is_rescheduled_and_the_task_completes(tmp_path, capsys):
     trace = tmp_path / "t.jsonl"
-    code, out, err = run_cli(["run", str(EX / "rmv_loc_pin.tal"), "--inject", "3:matfail@100", "--json",
+    # 30 cycles into the pull (of 60 at the paced 18.6 Hz loop)
+    code, out, err = run_cli(["run", str(EX / "rmv_loc_pin.tal"), "--inject", "3:matfail@30", "--json",
                               "--trace", str(trace)], capsys)
     assert code == 0, err
     data = json.loads(out)

@@ -3,8 +3,8 @@
 A fault is named for a task's line, a kind and the tries it hits (default: the first):
 * objfail: the gripper is not closed on the part, and the cell reports that it closed on
   nothing (as a grasp that missed the part at the end of the belt, §6 OBJFAIL);
-* matfail: `cycles` control cycles after the grasp (default 240: one second of the FS6-120A at
-  240 Hz, in the contact or the mating), the motion is stopped as by a safety stop of kind
+* matfail: `cycles` control cycles after the grasp (default: one second of the cell's control
+  loop, 19 cycles at the thesis cell's paced 18.6 Hz, in the contact or the mating), the motion is stopped as by a safety stop of kind
   `injected`: MATFAIL with the part wherever the mating had brought it, which the executor's
   recovery must then undo.
 Every injection is written to the trace (`inject` records), and the failure it causes says
@@ -19,7 +19,7 @@ from runtime.cell import SafetyStop
 from runtime.scheduler.wrap import CellWrapper
 
 KINDS = ("objfail", "matfail")
-DEFAULT_CYCLES = 240
+DEFAULT_S = 1.0           # a matfail without @CYCLES: this long into the contact (the loop's rate varies)
 
 
 @dataclass(frozen=True)
@@ -27,10 +27,10 @@ class Fault:
     line: int
     kind: str
     tries: tuple[int, ...] = (1,)
-    cycles: int = DEFAULT_CYCLES
+    cycles: int | None = None           # None: DEFAULT_S of the cell's loop
 
     def text(self) -> str:
-        at = f"@{self.cycles}" if self.kind == "matfail" and self.cycles != DEFAULT_CYCLES else ""
+        at = f"@{self.cycles}" if self.kind == "matfail" and self.cycles is not None else ""
         return f"{self.line}:{self.kind}{at}:{','.join(map(str, self.tries))}"
 
 
@@ -43,8 +43,8 @@ def parse_fault(spec: str) -> Fault:
     if not m:
         raise ValueError(f"{spec!r} is not LINE:objfail|matfail[@CYCLES][:TRY,...] (e.g. 7:matfail or 7:objfail:1,2)")
     tries = tuple(int(x) for x in m.group(4).split(",")) if m.group(4) else (1,)
-    cycles = int(m.group(3)) if m.group(3) else DEFAULT_CYCLES
-    if not all(t >= 1 for t in tries) or cycles < 1:
+    cycles = int(m.group(3)) if m.group(3) else None
+    if not all(t >= 1 for t in tries) or (cycles is not None and cycles < 1):
         raise ValueError(f"{spec!r}: tries and cycles count from 1")
     return Fault(int(m.group(1)), m.group(2).lower(), tries, cycles)
 
@@ -97,8 +97,9 @@ class FaultyCell(CellWrapper):
         if f is None or f.kind != "matfail" or self._cycles is None:
             return
         self._cycles += 1
-        if self._cycles >= f.cycles:
-            detail = f"motion stopped {f.cycles} control cycles after the grasp"
+        limit = f.cycles or max(1, round(DEFAULT_S / self.inner.cycle_s))
+        if self._cycles >= limit:
+            detail = f"motion stopped {limit} control cycles after the grasp"
             self._inject("matfail", detail)
             raise SafetyStop("injected", f"a MATFAIL made on purpose: {detail}")
 
