@@ -103,7 +103,9 @@ def test_sim_a_failed_insertion_is_pulled_out_and_the_next_instruction_runs(stil
     thesis_cell = still_cell
     s = Session(thesis_cell, lambda m: SimBackend(m, seed=0))
     try:
-        o = s.submit(PEG3 + " TIMEOUT.EQ. 2 s")          # TOUT runs out with the peg 15 mm in
+        # TOUT runs out with the peg well in (20 mm at SPEED 5 take 4.2 s; at the paced 18.6 Hz loop
+        # it was 3.9 mm in after 2 s, 15 mm at 240 Hz)
+        o = s.submit(PEG3 + " TIMEOUT.EQ. 3.5 s")
         assert o.result.robstate == MATFAIL and o.result.failure == "timeout" and o.result.depth_mm > 5
         rep = o.recovery
         assert rep.ok and rep.returned == ["PEG3"] and not rep.left, rep.summary()
