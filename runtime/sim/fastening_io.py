@@ -94,6 +94,13 @@ class FasteningIO:
         t = self.tip_in_host()
         return math.degrees(math.atan2(t[1, 0], t[0, 0]))
 
+    def lead_deg(self) -> float:
+        """How far the commanded turn is ahead of the encoders' (signed, locking sense +): the
+        position servo's error, whose stiffness is the torque the wrist can put through the part."""
+        t, e = self.target, self.tip_in_host()
+        lead = math.degrees(math.atan2(t[1, 0], t[0, 0]) - math.atan2(e[1, 0], e[0, 0]))
+        return (lead + 180.0) % 360.0 - 180.0
+
     def wrench(self) -> np.ndarray:
         """(Fx, Fy, Fz, Mx, My, Mz) in {H}, moments about {H}'s origin; SafetyStop when over range."""
         self._backend.wrench()                                     # staleness and over-range stop

@@ -17,17 +17,22 @@ depth, the twist, the spring) and sees depth, turn, force and torque:
 """
 from __future__ import annotations
 
+import math
+
 from runtime.verbs import common
 
 DEPTH_TOL_MM = 0.3
 ANGLE_TOL_DEG = 3.0
 TWIST_DPS = 30.0            # the wrist roll's twist speed (the SIR-1's roll: 90°/s at most)
+FINAL_DPS = 6.0             # ... and its final speed near a wall, as a screwdriver's downshift before its torque
 CHECK_PULL_N = 5.0          # the lock check's pull (small against the cap's 40 g and the detent)
 LOCK_TRAVEL_MM = 1.5        # the spring lifts the lugs leg clearance + detent (1.5 mm); a free cap comes up more
 CHECK_TORQUE_NM = 0.1      # ... and its turn back
 CHECK_TURN_DEG = 6.0        # a lug in the notch meets its side wall within this (the wrist roll's backlash and compliance included)
 RELAXED_NM = 0.05           # the twist's torque let off to this before the push is
 FEED_MM_PER_N = 0.005       # the axial admittance while twisting (the arm meets 15-50 N/mm)
+LEAD_MARGIN = 1.2           # near a wall the wrist's command leads its encoders by at most this x TORQTHR's worth
+SLOW_MARGIN_DEG = 2.0       # ... from this much before the tolerance window of the nearer of ANGLE and the slot's stop
 
 
 def seat(ex, prim, r) -> None:
@@ -55,11 +60,16 @@ def twist(ex, prim, r) -> None:
     hold = 0.5 * prim.push_force_n                       # half the push while twisting
     a0 = io.turn_deg()
     turned, torque = 0.0, 0.0
-    dturn = TWIST_DPS * ex.cell.cycle_s
+    dturn, final = TWIST_DPS * ex.cell.cycle_s, FINAL_DPS * ex.cell.cycle_s
+    # A wall is expected at ANGLE or at the slot's end, whichever is nearer: from a little before
+    # it the turn is torque-bounded (_turn_step), so that one cycle's step cannot drive the lugs
+    # into the wall far beyond TORQTHR (at 18.6 Hz the step is 1.6°, ~2.8 N·m over the roll servo).
+    slow_from = min(prim.angle_deg, spec.twist_deg) - ANGLE_TOL_DEG - SLOW_MARGIN_DEG
     w = io.wrench()
     while True:
         push = -float(w[2])
-        io.move(dz_mm=-FEED_MM_PER_N * (hold - push), dturn_deg=dturn)
+        step = dturn if turned < slow_from else _turn_step(ex, io, final, LEAD_MARGIN * prim.torque_limit_nm)
+        io.move(dz_mm=-FEED_MM_PER_N * (hold - push), dturn_deg=step)
         w = common.cycle(ex, s, "twist")
         torque = float(w[5])                              # the lugs' resistance to the locking turn
         turned = io.turn_deg() - a0
@@ -68,7 +78,7 @@ def twist(ex, prim, r) -> None:
         common.check_deadline(ex, t_end, prim.timeout_s, "the twist")
     r.depth_mm = io.depth_mm()
     if torque < prim.torque_limit_nm or turned < prim.angle_deg - ANGLE_TOL_DEG:
-        _untwist(ex, s, turned)                      # back to the entry legs: the part can come straight out
+        _untwist(ex, s, turned, prim.torque_limit_nm)    # back to the entry legs: the part can come straight out
     if torque < prim.torque_limit_nm:
         common.fail(ex, s, "no_stop", f"turned {turned:.1f}° without meeting the stop (ANGLE {prim.angle_deg:g}°, "
                     f"the slot's twist {spec.twist_deg:g}°)")
@@ -79,8 +89,19 @@ def twist(ex, prim, r) -> None:
     _lock(ex, s, r)
 
 
-def _untwist(ex, s, turned: float) -> None:
-    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it.
+def _turn_step(ex, io, step: float, torque_nm: float) -> float:
+    """This cycle's turn (signed as `step`, at most |step|) such that the command leads the encoders by
+    no more than the roll servo needs to make `torque_nm`: against a wall the wrist then puts at most
+    that torque through the part, whatever the cycle's length (the encoders sit before the roll's
+    backlash and the grasp; the servo's torque is its stiffness times that lead)."""
+    k = math.radians(ex.cell.robot.body.servo_stiffness_nm_rad.values[-1])     # N·m/rad -> N·m/°
+    room = torque_nm / k - math.copysign(1.0, step) * io.lead_deg()
+    return math.copysign(max(0.0, min(abs(step), room)), step)
+
+
+def _untwist(ex, s, turned: float, torque_nm: float) -> None:
+    """Turn back (less the wrist's lag) until the lugs meet the entry leg's wall, never forcing it
+    beyond `torque_nm` (torque-bounded, _turn_step).
     It pushes as the seat did (the spring beaten): at the end wall the spring would otherwise lift
     the lugs into the detent notch, whose side wall stops the turn back, met at the twist's speed
     (0.70 N·m against TORQTHR 0.5 in one cycle when it turned back with the push let off)."""
@@ -89,9 +110,10 @@ def _untwist(ex, s, turned: float) -> None:
     back = TWIST_DPS * ex.cell.cycle_s
     a0 = io.turn_deg()
     hold = s.notes.get("push_n", 0.0)
+    t_end = common.deadline(ex, 2.0 * turned / TWIST_DPS + 2.0)
     w = io.wrench()
-    while a0 - io.turn_deg() < turned - ANGLE_TOL_DEG:
-        io.move(dz_mm=-FEED_MM_PER_N * (hold - -float(w[2])), dturn_deg=-back)
+    while a0 - io.turn_deg() < turned - ANGLE_TOL_DEG and ex.cell.time_s() < t_end:
+        io.move(dz_mm=-FEED_MM_PER_N * (hold - -float(w[2])), dturn_deg=_turn_step(ex, io, -back, torque_nm))
         w = common.cycle(ex, s, "untwist")
         if -float(w[5]) > CHECK_TORQUE_NM:
             return
@@ -121,7 +143,7 @@ def _lock(ex, s, r) -> None:
         w = common.cycle(ex, s, "check")
         pull = float(w[2])                          # outward: the cap pulls the block up
     while pull >= CHECK_PULL_N and -float(w[5]) < CHECK_TORQUE_NM and a0 - io.turn_deg() < CHECK_TURN_DEG:
-        io.move(dturn_deg=-back)                   # a turn back against the notch's side wall
+        io.move(dturn_deg=_turn_step(ex, io, -back, LEAD_MARGIN * CHECK_TORQUE_NM))   # against the notch's side wall
         w = common.cycle(ex, s, "check")
     reverse = -float(w[5])
     r.depth_mm = io.depth_mm()
