@@ -59,7 +59,9 @@ def track_and_grasp(backend, obj: str, grant, t_pick: float, belt) -> tuple[bool
         backend.servo_flange(cmd)
         if obj not in belt.riders:                              # off the end (or taken away)
             return False, _info("fell off the end of the belt", t_arrive, t_pick, closing_at, backend)
-        matched = s >= RAMP_S and n <= MATCHED_MM
+        # n is the gap before this cycle's step: the command is on the prediction when the step closed it
+        # (at 18.6 Hz the belt alone moves the prediction 1.6 mm a cycle, beyond MATCHED_MM)
+        matched = s >= RAMP_S and (n <= MATCHED_MM or n <= step)
         if closing_at is None and matched:
             closing_at = backend.time_s()
         if closing_at is not None and backend.time_s() >= closing_at + CLOSE_S - 1e-9:
