@@ -23,9 +23,6 @@ REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor
 KNOWN_FAILING = {
     ("mult_peg_in_hole", "ur5e"): "MATFAIL lost_hole at the hole's mouth after yaw corrections, also with "
                                   "--ideal-sensor: not the noise",
-    # the check warns that its FORCETHR 10 N / TORQTHR 0.5 N·m are in the UR5e sensor's noise; the cap
-    # stops at ~2° (it locks with 12 N / 0.7 N·m: tests/test_fastening_ur5e.py)
-    ("push_twist", "ur5e"): "MATFAIL early_stop: the twist met a wall",
 }
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 

@@ -3,11 +3,11 @@ fixture, the UR5e's own sensor at the flange. The contact models hang from the t
 parts stand on, FasteningIO turns the flange reading into the side's frame, and the checker
 warns of thresholds within 3σ of that sensor's noise (3.5 N, 0.2 N·m).
 
-Open: push_twist.tal's own thresholds (FORCETHR 10 N, TORQTHR 0.5 N·m, both within 3σ: the check
-warns) end MATFAIL early_stop on the UR5e (noise-free `tal run`): the cap stops turning at 1.8° and
-the torque reaches 0.5 N·m at 4.6°. Why the half push of 5 N binds it there was not found (the
-flange also reads a 3.9 N side load from before the contact: a zero taken at the grasp with a side
-load on the part). With FORCETHR 12 N and TORQTHR 0.7 N·m it locks (below)."""
+push_twist.tal's own thresholds (FORCETHR 10 N, TORQTHR 0.5 N·m, within 3σ of one reading: the check
+warns) lock on the UR5e too: its early_stop at ~2° was the spring (9 N at the slot's floor) lifting
+the lugs back up the entry leg when the twist let the push off to half at once (the UR5e's 500 Hz
+admittance let it off within a few degrees); the twist now keeps the seat's push until the lugs are
+under the horizontal leg's roof (runtime/verbs/push_twist.py)."""
 import numpy as np
 import pytest
 
@@ -63,6 +63,15 @@ def test_thresholds_within_the_flange_sensors_noise_are_a_check_warning():
     quiet = compile_text("PUSH_TWIST CAP1 CAP1_SIDE1 FIT BLOCKS_SIDE10 GUARDED FORCETHR.EQ. 10 N "
                          "ANGLE.EQ. 30 deg TORQTHR.EQ. 0.5 Nm\n", "t.tal", cell=load_cell(str(THESIS)))
     assert "sensor's noise" not in quiet.report()
+
+
+def test_push_twist_tal_locks_with_its_own_thresholds(tmp_path):
+    run = run_task(tmp_path, "PUSH_TWIST CAP1 CAP1_SIDE1 FIT BLOCKS_SIDE10 GUARDED FORCETHR.EQ. 10 N "
+                   "ANGLE.EQ. 30 deg TORQTHR.EQ. 0.5 Nm", ["CAP1"], plan_cell=load_cell(str(UR5E)))
+    assert run.result.ok, run.result.detail
+    assert run.cycles()[-1]["model"]["locked"]
+    twisted = run.events("twisted")[0]
+    assert 27.0 < twisted["angle_deg"] < 36.0 and twisted["torque_nm"] >= 0.5     # at the end wall, not at ~2°
 
 
 def test_push_twist_locks_with_thresholds_above_the_noise(tmp_path):

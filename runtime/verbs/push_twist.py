@@ -5,11 +5,13 @@ The controller knows the socket from the cell model (runtime/sim/contacts/bayone
 depth, the twist, the spring) and sees depth, turn, force and torque:
 
 * seat (the PRESS): push at the mating speed until FORCETHR; the lugs must then be at the slot
-  depth (within DEPTH_TOL_MM) — else ``short_push`` (the lugs on the socket's rim, or FORCETHR
-  below the spring's force there);
-* twist (the TWIST): hold half the push and turn in the locking sense until the torque reaches
-  TORQTHR at the end wall — ``early_stop`` when it does before ANGLE − ANGLE_TOL_DEG (a wall met
-  early, or ANGLE beyond the slot's twist), ``no_stop`` when ANGLE + ANGLE_TOL_DEG passes without it;
+  depth (within DEPTH_TOL_MM; a FORCETHR short of it is held for SETTLE_S first, never exceeded)
+  — else ``short_push`` (the lugs on the socket's rim, or FORCETHR below the spring's force there);
+* twist (the TWIST): keep the push until the lugs are under the horizontal leg's roof, then hold
+  half of it, and turn in the locking sense until the torque reaches TORQTHR at the end wall; near
+  the expected wall slowly and torque-bounded (_turn_step) — ``early_stop`` when it does before
+  ANGLE − ANGLE_TOL_DEG (a wall met early, or ANGLE beyond the slot's twist), ``no_stop`` when
+  ANGLE + ANGLE_TOL_DEG passes without it;
 * lock: let off the twist, back off the push until the spring has lifted the lugs into the
   detent notch (the rise must be the leg's clearance + most of the detent), then check: a pull
   outward must reach CHECK_PULL_N and a small turn back CHECK_TORQUE_NM against the notch's
@@ -31,6 +33,10 @@ CHECK_TORQUE_NM = 0.1      # ... and its turn back
 CHECK_TURN_DEG = 6.0        # a lug in the notch meets its side wall within this (the wrist roll's backlash and compliance included)
 RELAXED_NM = 0.05           # the twist's torque let off to this before the push is
 FEED_MM_PER_N = 0.005       # the axial admittance while twisting (the arm meets 15-50 N/mm)
+SETTLE_S = 1.0              # FORCETHR short of the slot depth: the push goes on this long while the force is
+                            # below FORCETHR (never above): a noisy reading on the spring's ramp reaches it early
+                            # when the noise is near the margin (the UR5e's 0.7 N after the host's average,
+                            # against push_twist.tal's FORCETHR 10 N over the spring's 9 N at the floor)
 LEAD_MARGIN = 1.2           # near a wall the wrist's command leads its encoders by at most this x TORQTHR's worth
 SLOW_MARGIN_DEG = 2.0       # ... from this much before the tolerance window of the nearer of ANGLE and the slot's stop
 
@@ -38,13 +44,18 @@ SLOW_MARGIN_DEG = 2.0       # ... from this much before the tolerance window of 
 def seat(ex, prim, r) -> None:
     b = common.begin(ex, "push_twist", prim)
     s, io, spec, t_end, step = b.s, b.io, b.spec, b.t_end, b.step_mm
-    push = 0.0
+    push, settle_end = 0.0, None
     while True:
-        io.move(dz_mm=-common.step_toward(step, push, prim.force_n))
+        io.move(dz_mm=-common.step_toward(step, push, prim.force_n) if push < prim.force_n else 0.0)
         w = common.cycle(ex, s, "push", spring_n=round(_spring(spec, io.depth_mm()), 3))
         push = -float(w[2])
         depth = r.depth_mm = io.depth_mm()
-        if push >= prim.force_n or depth > spec.slot_depth_mm + 2.0:
+        seated = depth >= spec.slot_depth_mm - DEPTH_TOL_MM
+        if depth > spec.slot_depth_mm + 2.0 or (push >= prim.force_n and seated):
+            break
+        if push >= prim.force_n and settle_end is None:   # short of the slot depth: see SETTLE_S
+            settle_end = ex.cell.time_s() + SETTLE_S
+        if settle_end is not None and ex.cell.time_s() >= settle_end:
             break
         common.check_deadline(ex, t_end, prim.timeout_s, "the push")
     if depth < spec.slot_depth_mm - DEPTH_TOL_MM or push < prim.force_n:
@@ -57,9 +68,9 @@ def seat(ex, prim, r) -> None:
 def twist(ex, prim, r) -> None:
     b = common.begin(ex, "push_twist", prim)
     s, io, spec, t_end = b.s, b.io, b.spec, b.t_end
-    hold = 0.5 * prim.push_force_n                       # half the push while twisting
     a0 = io.turn_deg()
     turned, torque = 0.0, 0.0
+    under_roof = _under_roof_deg(spec)
     dturn, final = TWIST_DPS * ex.cell.cycle_s, FINAL_DPS * ex.cell.cycle_s
     # A wall is expected at ANGLE or at the slot's end, whichever is nearer: from a little before
     # it the turn is torque-bounded (_turn_step), so that one cycle's step cannot drive the lugs
@@ -68,6 +79,9 @@ def twist(ex, prim, r) -> None:
     w = io.wrench()
     while True:
         push = -float(w[2])
+        # the seat's push until the lugs are under the horizontal leg's roof (the spring, stronger than
+        # half the push, would lift them back up the entry leg: a wall at ~2°), then half of it
+        hold = prim.push_force_n if turned < under_roof else 0.5 * prim.push_force_n
         step = dturn if turned < slow_from else _turn_step(ex, io, final, LEAD_MARGIN * prim.torque_limit_nm)
         io.move(dz_mm=-FEED_MM_PER_N * (hold - push), dturn_deg=step)
         w = common.cycle(ex, s, "twist")
@@ -87,6 +101,12 @@ def twist(ex, prim, r) -> None:
                     f"{prim.angle_deg:g}° (the slot's twist is {spec.twist_deg:g}°)")
     ex._event("twisted", model="push_twist", angle_deg=round(turned, 2), torque_nm=round(torque, 4))
     _lock(ex, s, r)
+
+
+def _under_roof_deg(spec) -> float:
+    """The turn after which the lugs' leading edges are past the entry leg's edge, under the
+    horizontal leg's roof (the cell model's slot), with ANGLE_TOL_DEG for the part's turn in the grasp."""
+    return spec.entry_half_deg - math.degrees(spec.lug_width_mm / 2 / spec.r_lug_mm) + ANGLE_TOL_DEG
 
 
 def _turn_step(ex, io, step: float, torque_nm: float) -> float:
