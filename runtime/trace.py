@@ -35,8 +35,8 @@ def _clean(v):
         return round(v, 6) if math.isfinite(v) else None
     if isinstance(v, dict):
         return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
+    if isinstance(v, (list, tuple)):      # a cycle's numbers: Python floats rounded here, as _clean does
+        return [round(x, 6) if type(x) is float and math.isfinite(x) else _clean(x) for x in v]
     if hasattr(v, "tolist"):
         return _clean(v.tolist())
     return v

@@ -1,6 +1,10 @@
 """Simulation speed of each fastening contact in the cell: cell time over CPU time of one task.
 
-    python -m tests.fastening_speed
+    python -m tests.fastening_speed [--rate HZ]
+
+The control loop at the thesis cell's paced rate (runtime.control.loop_rate: 18.6 Hz, the serial
+lines' real conditions), or at --rate HZ (240: the sensor's data rate, the cycles `tal run` drove
+before the paced rate; per cycle the controller, IK, FK and the trace cost about 1 ms of Python).
 
 Each verb's task from its position pose with the part held (tests/fastening_util.py: the reduced
 scene of that part, and PEG1 in its hole for PEG_RETAIN), the trace written as `tal run` writes it.
@@ -8,12 +12,15 @@ CPU time (time.process_time) rather than wall time, so that a machine shared wit
 not slow the figure; the wall time is printed beside it."""
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from tests.fastening_util import cell_with, run_task
+from runtime.cellmodel import load_cell
+from runtime.control.loop_rate import cell_loop_rate
+from tests.fastening_util import THESIS, cell_with, run_task
 
 CASES = [
     ("FORCE_FIT", "FORCE_FIT DOWEL1 DOWEL1_SIDE1 FIT BLOCKS_SIDE8 GUARDED FORCETHR.EQ. 90 N DEPTH.EQ. 12 mm", ["DOWEL1"], None),
@@ -26,21 +33,26 @@ CASES = [
 ]
 
 
-def run_case(tmp: Path, case):
-    """One of CASES run in a directory of its own under `tmp`."""
+def run_case(tmp: Path, case, cycle_s: float | None = None):
+    """One of CASES run in a directory of its own under `tmp` (`cycle_s`: None, the sensor's data rate)."""
     name, line, parts, host = case
     d = Path(tmp) / name.split()[0]
     d.mkdir()
     cell = cell_with(d, ("thread_length = 30.0", "thread_length = 3.0")) if name.startswith("SCREW") else None
-    return run_task(d, line, parts, plan_cell=cell, host=host)
+    return run_task(d, line, parts, plan_cell=cell, host=host, cycle_s=cycle_s)
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=float, default=None, help="control loop, Hz (default: the cell's paced rate)")
+    args = ap.parse_args(argv)
+    rate = args.rate or cell_loop_rate(load_cell(str(THESIS)))["paced_hz"]
+    print(f"control loop {rate:.1f} Hz" + ("" if args.rate else " (the thesis cell's paced rate)"))
     with tempfile.TemporaryDirectory() as tmp:
         for case in CASES:
             name = case[0]
             c0, w0 = time.process_time(), time.perf_counter()
-            run = run_case(Path(tmp), case)
+            run = run_case(Path(tmp), case, 1.0 / rate)
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0
             r = run.result
             print(f"{name:20s} {r.robstate:8s} {r.time_s:6.2f} s of cell time in {cpu:6.2f} s CPU "

@@ -382,7 +382,7 @@ class Sir1Model:
         `tolerance_deg` is Unreachable.
         """
         t = np.asarray(hand_in_base, dtype=float)
-        if t.shape != (4, 4) or not np.all(np.isfinite(t)):
+        if t.shape != (4, 4) or not np.isfinite(t).all():
             raise ValueError("the hand frame must be a finite 4x4 matrix")
         n, o, a, p = t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3]
         t1 = math.atan2(p[1], p[0]) if (p[0] or p[1]) else 0.0

@@ -25,6 +25,7 @@ import numpy as np
 
 from runtime import geometry as G
 from runtime.cell import CellError
+from runtime.sim.fs6 import _cross3
 
 
 class FasteningIO:
@@ -110,7 +111,7 @@ class FasteningIO:
             w = -w
         else:
             T = self._T_S_H
-        f, m = w[:3], w[3:] - np.cross(T[:3, 3], w[:3]) * 1e-3   # r in mm -> N·m
+        f, m = w[:3], w[3:] - _cross3(T[:3, 3], w[:3]) * 1e-3   # r in mm -> N·m
         R = T[:3, :3]
         return np.concatenate([R.T @ f, R.T @ m]) + 0.0
 
