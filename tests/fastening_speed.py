@@ -20,7 +20,9 @@ from pathlib import Path
 
 from runtime.cellmodel import load_cell
 from runtime.control.loop_rate import cell_loop_rate
-from tests.fastening_util import THESIS, cell_with, run_task
+from runtime.fastening_task import run_fastening
+from runtime.sim.cell import SimCell
+from tests.fastening_util import THESIS, cell_with, plan_task
 
 CASES = [
     ("FORCE_FIT", "FORCE_FIT DOWEL1 DOWEL1_SIDE1 FIT BLOCKS_SIDE8 GUARDED FORCETHR.EQ. 90 N DEPTH.EQ. 12 mm", ["DOWEL1"], None),
@@ -33,13 +35,19 @@ CASES = [
 ]
 
 
-def run_case(tmp: Path, case, cycle_s: float | None = None):
-    """One of CASES run in a directory of its own under `tmp` (`cycle_s`: None, the sensor's data rate)."""
+def timed_case(tmp: Path, case, cycle_s: float):
+    """One of CASES run in a directory of its own under `tmp`, with the CPU of its scene's build and of its run apart (the cell model's load
+    and the program's compile before them are not the simulation's)."""
     name, line, parts, host = case
     d = Path(tmp) / name.split()[0]
     d.mkdir()
     cell = cell_with(d, ("thread_length = 30.0", "thread_length = 3.0")) if name.startswith("SCREW") else None
-    return run_task(d, line, parts, plan_cell=cell, host=host, cycle_s=cycle_s)
+    plan_cell, step, sides = plan_task(d, line, cell, host)
+    c0 = time.process_time()
+    sim = SimCell.from_cell(plan_cell, seed=1, objects=parts, holes=[] if host is None else [host[1]])
+    c1, w1 = time.process_time(), time.perf_counter()
+    run = run_fastening(plan_cell, step, sides, parts, d / "trace.jsonl", seed=1, host=host, cycle_s=cycle_s, sim=sim)
+    return run, c1 - c0, time.process_time() - c1, time.perf_counter() - w1
 
 
 def main(argv=None) -> int:
@@ -50,13 +58,10 @@ def main(argv=None) -> int:
     print(f"control loop {rate:.1f} Hz" + ("" if args.rate else " (the thesis cell's paced rate)"))
     with tempfile.TemporaryDirectory() as tmp:
         for case in CASES:
-            name = case[0]
-            c0, w0 = time.process_time(), time.perf_counter()
-            run = run_case(Path(tmp), case, 1.0 / rate)
-            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+            run, build, cpu, wall = timed_case(Path(tmp), case, 1.0 / rate)
             r = run.result
-            print(f"{name:20s} {r.robstate:8s} {r.time_s:6.2f} s of cell time in {cpu:6.2f} s CPU "
-                  f"({r.time_s / cpu:4.2f}x real time; wall {wall:.2f} s)")
+            print(f"{case[0]:20s} {r.robstate:8s} {r.time_s:6.2f} s of cell time in {cpu:6.2f} s CPU "
+                  f"({r.time_s / cpu:4.2f}x real time; wall {wall:.2f} s; the scene's build {build:.2f} s CPU)")
     return 0
 
 

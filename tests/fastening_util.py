@@ -36,11 +36,17 @@ def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_ce
     unless the real cell differs from the model), from the position pose with the part held.
     `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN); `cycle_s` the
     control cycle (default: the sensor's data rate)."""
+    plan_cell, step, sides = plan_task(tmp_path, line, plan_cell, host)
+    return run_fastening(plan_cell, step, sides, parts, tmp_path / "trace.jsonl",
+                         run_cell=run_cell, seed=seed, host=host, errors=Errors(grasp_tilt_deg=grasp_tilt_deg),
+                         cycle_s=cycle_s)
+
+
+def plan_task(tmp_path: Path, line: str, plan_cell=None, host: tuple[str, str, float] | None = None):
+    """(the plan's cell, the fastening step of `line`, (held side, assembly side)): what run_task runs."""
     plan_cell = plan_cell or load_cell(str(THESIS))
     text = ("" if host is None else f"SIMP_PEG_IN_HOLE {host[0]} {host[0]}_SIDE1 FIT {host[1]} GUARDED\n") + line + "\n"
     comp = compile_text(text, str(tmp_path / "t.tal"), cell=plan_cell)
     assert comp.ok, comp.report()
     words = line.split()                   # VERB OBJ OBJ_SIDE FIT SIDE ...
-    return run_fastening(plan_cell, comp.plan.steps[-1], (words[2], words[4]), parts, tmp_path / "trace.jsonl",
-                         run_cell=run_cell, seed=seed, host=host, errors=Errors(grasp_tilt_deg=grasp_tilt_deg),
-                         cycle_s=cycle_s)
+    return plan_cell, comp.plan.steps[-1], (words[2], words[4])
