@@ -28,11 +28,6 @@ KNOWN_FAILING = {
     # PEG1 into BLOCKS_SIDE5 (line 8) jams at 2.75 mm (|Fxy| 15.3 N); the same trace with the links
     # visual only, so not the shapes; the pull-out then reached 48.2 N (a traceback before 33451b6)
     ("demo", "ur5e"): "MATFAIL jam at line 8 (PEG1 into BLOCKS_SIDE5)",
-    # the check warns that its FORCETHR 10 N / TORQTHR 0.5 N·m are in the UR5e sensor's noise; the cap
-    # stops at ~2° (it locks with 12 N / 0.7 N·m: tests/test_fastening_ur5e.py)
-    ("push_twist", "ur5e"): "MATFAIL early_stop: the twist met a wall",
-    # since tal run runs the loop at the cell lines' 18.6 Hz (was 240 Hz): the verb was tuned at 240 Hz
-    ("push_twist", "sir1"): "MATFAIL torque_limit at the paced 18.6 Hz loop (both tries; 0/16 in the bench)",
 }
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 

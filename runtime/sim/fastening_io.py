@@ -25,6 +25,7 @@ import numpy as np
 
 from runtime import geometry as G
 from runtime.cell import CellError
+from runtime.sim.fs6 import _cross3
 
 
 class FasteningIO:
@@ -94,6 +95,13 @@ class FasteningIO:
         t = self.tip_in_host()
         return math.degrees(math.atan2(t[1, 0], t[0, 0]))
 
+    def lead_deg(self) -> float:
+        """How far the commanded turn is ahead of the encoders' (signed, locking sense +): the
+        position servo's error, whose stiffness is the torque the wrist can put through the part."""
+        t, e = self.target, self.tip_in_host()
+        lead = math.degrees(math.atan2(t[1, 0], t[0, 0]) - math.atan2(e[1, 0], e[0, 0]))
+        return (lead + 180.0) % 360.0 - 180.0
+
     def wrench(self) -> np.ndarray:
         """(Fx, Fy, Fz, Mx, My, Mz) in {H}, moments about {H}'s origin; SafetyStop when over range."""
         self._backend.wrench()                                     # staleness and over-range stop
@@ -103,7 +111,7 @@ class FasteningIO:
             w = -w
         else:
             T = self._T_S_H
-        f, m = w[:3], w[3:] - np.cross(T[:3, 3], w[:3]) * 1e-3   # r in mm -> N·m
+        f, m = w[:3], w[3:] - _cross3(T[:3, 3], w[:3]) * 1e-3   # r in mm -> N·m
         R = T[:3, :3]
         return np.concatenate([R.T @ f, R.T @ m]) + 0.0
 
