@@ -30,14 +30,18 @@ Run = FasteningRun
 
 
 def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_cell=None, seed: int = 1,
-             host: tuple[str, str, float] | None = None, grasp_tilt_deg: float = 0.0) -> Run:
+             host: tuple[str, str, float] | None = None, grasp_tilt_deg: float = 0.0, axial_mm: float = 0.0,
+             cycle_s: float | None = None) -> Run:
     """Plan `line` on `plan_cell` (the thesis cell), run its mating on a sim of `run_cell` (the same
     unless the real cell differs from the model), from the position pose with the part held.
-    `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN)."""
+    `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN); `axial_mm` the
+    part held lower in the fingers than believed (+: its tip lower); `cycle_s` the control cycle
+    (default: the sensor's data rate)."""
     plan_cell = plan_cell or load_cell(str(THESIS))
     text = ("" if host is None else f"SIMP_PEG_IN_HOLE {host[0]} {host[0]}_SIDE1 FIT {host[1]} GUARDED\n") + line + "\n"
     comp = compile_text(text, str(tmp_path / "t.tal"), cell=plan_cell)
     assert comp.ok, comp.report()
     words = line.split()                   # VERB OBJ OBJ_SIDE FIT SIDE ...
     return run_fastening(plan_cell, comp.plan.steps[-1], (words[2], words[4]), parts, tmp_path / "trace.jsonl",
-                         run_cell=run_cell, seed=seed, host=host, errors=Errors(grasp_tilt_deg=grasp_tilt_deg))
+                         run_cell=run_cell, seed=seed, host=host, cycle_s=cycle_s,
+                         errors=Errors(grasp_tilt_deg=grasp_tilt_deg, axial_mm=axial_mm))

@@ -102,11 +102,11 @@ def test_screw_runs_down_in_strokes_and_tightens_to_iso_16047(tmp_path):
     assert lead == pytest.approx(1.5, rel=0.02)
 
 
-def _short_screw_in_a_real_cell(tmp_path, real_edit: tuple[str, str]):
-    """SCREW of the 3 mm thread planned on the thesis cell, run in a real cell that differs by `real_edit`."""
+def _short_screw_in_a_real_cell(tmp_path, *real_edits: tuple[str, str]):
+    """SCREW of the 3 mm thread planned on the thesis cell, run in a real cell that differs by `real_edits`."""
     plan_cell = cell_with(tmp_path, SHORT_BOLT)
     (tmp_path / "real").mkdir()
-    real = cell_with(tmp_path / "real", SHORT_BOLT, real_edit)
+    real = cell_with(tmp_path / "real", SHORT_BOLT, *real_edits)
     return run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
                     ["BOLT"], plan_cell=plan_cell, run_cell=real)
 
@@ -133,6 +133,65 @@ def test_a_bolt_gripped_askew_cross_threads_and_stops_short_of_its_depth(tmp_pat
     assert any(c["model"]["engaged"] for c in run.cycles("screw"))          # it caught, then jammed
     assert run.cycles("screw")[-1]["model"]["advance_mm"] < 3.0 - 0.5       # short of the seat
     assert max(abs(c["axis_torque_nm"]) for c in run.cycles("screw")) <= 0.8 * 1.15   # never beyond TORQTHR
+    _safe(run)
+
+
+def _paced_s() -> float:
+    """The thesis cell's control cycle over its serial lines (tal bench's default conditions)."""
+    from runtime.bench import SimTrialFactory
+    return 1.0 / SimTrialFactory(cell_path=str(THESIS), peg="BOLT_SIDE1", hole_side="BLOCKS_SIDE6").conditions()["rate_hz"]
+
+
+def test_screw_at_the_paced_rate_stops_within_one_percent_of_torqthr(tmp_path):
+    # at the paced ~18.6 Hz loop a cycle at 60°/s turns 3.2°, which past seating (~0.016 N·m/°) would carry
+    # the torque ~0.05 N·m past TORQTHR: the last turns are cut to land within 1 %
+    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                   ["BOLT"], plan_cell=cell_with(tmp_path, SHORT_BOLT), cycle_s=_paced_s())
+    r = run.result
+    assert r.ok, r.detail
+    assert run.cycles("screw")[-1]["model"]["advance_mm"] == pytest.approx(3.0, abs=0.05)    # the head seated
+    torques = [c["axis_torque_nm"] for c in run.cycles("screw")]
+    assert 0.8 <= torques[-1] <= max(torques) <= 0.8 * 1.01 + 0.002         # + the sensor's resolution
+
+
+def test_a_bolt_held_high_in_the_fingers_seats_deep_by_the_encoders(tmp_path):
+    # held 0.6 mm higher than believed (the thesis cell's grasp error is ±0.5 mm along the axis): the head
+    # seats, but the encoders' depth there is as much past DEPTH, beyond the ±0.5 mm window
+    run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
+                   ["BOLT"], plan_cell=cell_with(tmp_path, SHORT_BOLT), axial_mm=-0.6, cycle_s=_paced_s())
+    r = run.result
+    assert (r.robstate, r.failure) == ("MATFAIL", "seated_deep"), r.detail
+    assert "held higher in the fingers" in r.detail
+    assert run.cycles("screw")[-1]["model"]["advance_mm"] == pytest.approx(3.0, abs=0.05)    # the head seated
+    assert run.realised["axial_mm"] == pytest.approx(-0.6, abs=0.02) and r.depth_mm > 3.5
+    _safe(run)
+
+
+@pytest.mark.parametrize("length,kind", [("2.0", "seated_high"), ("3.8", "seated_deep")])
+def test_a_bolt_of_another_length_seats_outside_the_window(tmp_path, length, kind):
+    # planned with the 3 mm thread; the real bolt is 2 (3.8) mm: its head seats short of (past) the window,
+    # and the torque rises there as at a seat, within degrees: not a jam's rise over turns (the plan's
+    # strokes turn DEPTH/pitch + 1: a 4 mm bolt runs out of them first, no_torque)
+    run = _short_screw_in_a_real_cell(tmp_path, ("thread_length = 3.0", f"thread_length = {length}"))
+    r = run.result
+    assert (r.robstate, r.failure) == ("MATFAIL", kind), r.detail
+    screw = run.cycles("screw")
+    assert screw[-1]["model"]["advance_mm"] == pytest.approx(float(length), abs=0.05)        # seated there
+    assert r.depth_mm == pytest.approx(float(length), abs=0.3)
+    assert max(c["axis_torque_nm"] for c in screw) <= 0.8 * 1.01 + 0.002
+    _safe(run)
+
+
+def test_a_torque_limit_below_torqthr_in_the_real_cell_stops_before_passing_it(tmp_path):
+    # planned for the 2 N·m torque_limit; the real cell stops |M| at the sensor at 0.6 N·m (the 5 N push
+    # 68 mm off the sensor's axis adds ~0.34 N·m to the bolt's torque there): over-torque, never beyond it
+    run = _short_screw_in_a_real_cell(tmp_path, ("torque_limit = 2.0", "torque_limit = 0.6"),
+                                      ("screw_torque = 1.0", "screw_torque = 0.5"))
+    r = run.result
+    assert (r.robstate, r.failure) == ("MATFAIL", "torque_limit"), r.detail
+    assert "a further turn would pass" in r.detail                  # the verb stopped, not the safety stop
+    assert max(math.hypot(*c["wrench"][3:]) for c in run.cycles()) <= 0.6
+    assert max(c["axis_torque_nm"] for c in run.cycles("screw")) < 0.8
     _safe(run)
 
 

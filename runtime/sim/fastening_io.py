@@ -107,6 +107,10 @@ class FasteningIO:
         R = T[:3, :3]
         return np.concatenate([R.T @ f, R.T @ m]) + 0.0
 
+    def sensor_moment_nm(self) -> float:
+        """|M| of the last reading about the sensor's origin: what the cell's torque_limit bounds."""
+        return float(np.linalg.norm(self.sim.sensor.reading_about_origin()[3:]))
+
     def state(self) -> dict:
         return self.sim.mounts.state(self.mount)
 

@@ -4,14 +4,24 @@ Each SCREW primitive is one stroke of the wrist roll (the planner splits the run
 the roll's range: turn, release, turn back, regrasp). In a stroke the roll turns in the
 tightening sense (about the axis into the hole) at RUNDOWN_DPS, and at FINAL_DPS once the
 depth is within a pitch of the seat or the torque past a tenth of TORQTHR (a nutrunner's
-two stages); the arm feeds along the axis by the pitch per turn, corrected so that it pushes
+two stages); near TORQTHR each cycle's turn is cut so that the torque's rise over it (the
+clamp slope, measured and at least the joint's) cannot carry it more than OVERSHOOT past
+TORQTHR, and every turn so that |M| at the sensor stays within the cell's torque_limit. The arm feeds along the axis by the pitch per turn, corrected so that it pushes
 with the primitive's push force (an admittance on the axial reading). The controller sees
-torque, angle and depth (runtime/sim/contacts/thread.py is the thread), and ends:
+torque, angle and depth (runtime/sim/contacts/thread.py is the thread). The depth is the
+encoders' with the nominal grasp: a bolt held higher in the fingers than believed reads deeper
+by as much (not the guarded contact's touch-off: it stops on the chamfer's lead-in force with
+the tip 0.3-0.4 mm above the mouth, which is no better). It ends:
 
 * ``ok`` — TORQTHR reached within DEPTH_TOL_MM of the seat (Epson's ScrewTighten checks the
   depth at the torque likewise); the strokes the plan has left do nothing;
-* ``cross_thread`` — TORQTHR reached short of the window (galled flanks, a jam);
+* ``cross_thread`` — TORQTHR reached short of the window after a rise over turns (galled
+  flanks, a jam), where a seat's takes the joint's clamp angle (thread.verdict);
+* ``seated_high`` / ``seated_deep`` — TORQTHR reached with a seat's rise short of the window
+  or past it: the head seated elsewhere than DEPTH;
 * ``bottomed`` — reached at the hole's floor, short of the seat;
+* ``torque_limit`` — a further turn would pass the cell's torque_limit (|M| at the sensor, the
+  lower of the cell model's limit and the sensor's range) before TORQTHR: over-torque, stopped short;
 * ``no_engagement`` — 1.25 turns without the advance a thread gives (the pitches differ);
 * ``stripped`` — the torque collapsed after it had risen, and stays low while turning;
 * ``grasp_slip`` — the torque flat at a plateau short of TORQTHR while the wrist turns on and
@@ -27,7 +37,7 @@ import math
 import numpy as np
 
 from runtime.sim.contacts.mount import grip_torque_nm
-from runtime.sim.contacts.thread import STRIP_DEG
+from runtime.sim.contacts.thread import SNUG, STRIP_DEG, verdict
 from runtime.verbs import common
 
 RUNDOWN_DPS = 180.0
@@ -46,6 +56,9 @@ SLIP_FLAT = 0.30             # "flat": the trend over SLIP_DEG within 30 % of th
                              # grasp adds ~0.03 N·m/°, 0.6 N·m in 20°; a slipping one chatters ±30 % about its grip)
 SLIP_ADVANCE_MM = 0.05
 NO_ENGAGEMENT_TURNS = 1.25   # a thread catches within its first turn
+OVERSHOOT = 0.01             # of TORQTHR: what the last cycle's turn may carry the torque past it
+SLOPE_DEG = 10.0             # the torque's measured slope: over the last this many degrees
+MIN_TURN_DEG = 0.05          # a cycle's turn cut below this cannot advance: the limit is reached
 
 
 def run(ex, prim, r) -> None:
@@ -56,7 +69,8 @@ def run(ex, prim, r) -> None:
         ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, skipped="the bolt is tightened")
         return
     if not n:
-        n.update(start=io.depth_mm(), turned=0.0, peak=0.0, low_since=None, slip_since=None, held=ex._held)
+        n.update(start=io.depth_mm(), turned=0.0, peak=0.0, low_since=None, slip_since=None, held=ex._held,
+                 snug=None)
     else:
         io.regrasped(n["depth"])          # the bolt stood still in its thread while the wrist turned back
         if ex._held is not None:
@@ -68,7 +82,11 @@ def run(ex, prim, r) -> None:
                 ex._held = n["held"]
     grip = grip_torque_nm(ex.model, io.part)
     target = prim.depth_mm or prim.turns * prim.pitch_mm
-    ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, turns=prim.turns, depth_mm=round(io.depth_mm(), 3))
+    limits = getattr(ex.cell, "limits", None)
+    limit = limits.torque_nm if limits is not None else math.inf      # on |M| at the sensor
+    seat_slope = io.spec.seat_slope_nm_deg
+    ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, turns=prim.turns,
+              depth_mm=round(io.depth_mm(), 3))
     io.retarget()
     t_end = common.deadline(ex, prim.timeout_s)
     stroke = prim.turns * 360.0
@@ -77,8 +95,19 @@ def run(ex, prim, r) -> None:
     while turned < stroke - 1e-9:
         depth = io.depth_mm()
         torque = -float(w[5])                 # the thread's resistance to the tightening turn
-        slow = torque > 0.1 * prim.torque_nm or depth > target - prim.pitch_mm
+        slow = torque > SNUG * prim.torque_nm or depth > target - prim.pitch_mm
         da = min((FINAL_DPS if slow else RUNDOWN_DPS) * ex.cell.cycle_s, stroke - turned)
+        # the turn's torque rise (|M| at the sensor rises by at most as much) within the cell's limit,
+        # and near TORQTHR within OVERSHOOT of it
+        slope = _slope(n.get("hist", ()), seat_slope)
+        moment = io.sensor_moment_nm()
+        if (limit - moment) / slope < MIN_TURN_DEG:
+            _fail(ex, s, "torque_limit", f"|M| {moment:.3f} N·m at the sensor with {torque:.3f} N·m about the "
+                  f"bolt at {depth:.2f} mm: a further turn would pass the cell's torque_limit {limit:g} N·m "
+                  f"before TORQTHR {prim.torque_nm:g} N·m")
+        da = min(da, (limit - moment) / slope)
+        if slow:
+            da = min(da, max(MIN_TURN_DEG, (prim.torque_nm * (1.0 + OVERSHOOT) - torque) / slope))
         push = -float(w[2])
         io.move(dz_mm=-(prim.pitch_mm * da / 360.0) - FEED_MM_PER_N * (prim.push_force_n - push), dturn_deg=-da,
                 dxy_mm=_yield(w))
@@ -98,6 +127,15 @@ def run(ex, prim, r) -> None:
     common.unload(ex, s)
 
 
+def _slope(hist, seat_slope: float) -> float:
+    """The torque's rise per degree: over the last SLOPE_DEG turned, at least the joint's clamp
+    slope past seating (the steepest a sound thread gives; a jam's is lower)."""
+    near = [h for h in hist if hist[-1][0] - h[0] <= SLOPE_DEG] if hist else []
+    if len(near) >= 2 and near[-1][0] > near[0][0]:
+        return max(seat_slope, (near[-1][1] - near[0][1]) / (near[-1][0] - near[0][0]))
+    return seat_slope
+
+
 def _yield(w) -> tuple[float, float]:
     """The lateral step that relieves the reading's force across the axis (the host feels the part
     pushed the way the hand is off: move against it)."""
@@ -110,16 +148,26 @@ def _outcome(ex, s, prim, torque: float, depth: float, target: float, grip: floa
     n, spec = s.notes, s.io.spec
     turned = n["turned"]
     n["peak"] = max(n["peak"], torque)
+    if n["snug"] is None and torque >= SNUG * prim.torque_nm:
+        n["snug"] = turned
     if torque >= prim.torque_nm:
-        if abs(depth - target) <= DEPTH_TOL_MM:
+        floor = spec.hole_depth_mm if spec.thread_length_mm > spec.hole_depth_mm else None
+        rise = turned - n["snug"]
+        kind = verdict(depth, target, DEPTH_TOL_MM, floor, rise, spec.seat_rise_deg(prim.torque_nm))
+        if kind == "ok":
             s.done = True
             ex._event("tightened", model="screw", depth_mm=round(depth, 3), torque_nm=round(torque, 4),
-                      turns=round(turned / 360.0, 3), state=s.io.state())
+                      turns=round(turned / 360.0, 3), rise_deg=round(rise, 2), state=s.io.state())
             return
-        floor = spec.hole_depth_mm if spec.thread_length_mm > spec.hole_depth_mm else None
-        kind = "bottomed" if floor is not None and abs(depth - floor) <= DEPTH_TOL_MM else "cross_thread"
+        why = {"bottomed": "at the hole's floor: the thread is longer than the hole",
+               "cross_thread": f"the torque built over {rise:.0f}° from snug (a seat's takes ~"
+                               f"{spec.seat_rise_deg(prim.torque_nm):.0f}°): the thread jammed",
+               }.get(kind, f"with a seat's rise ({rise:.0f}° from snug): the head seated "
+                           f"{'short of' if kind == 'seated_high' else 'past'} DEPTH by the encoders (a bolt or a "
+                           f"hole of another length, or the bolt held {'lower' if kind == 'seated_high' else 'higher'} "
+                           f"in the fingers than believed)")
         _fail(ex, s, kind, f"TORQTHR {prim.torque_nm:g} N·m reached at {depth:.2f} mm, outside the depth window "
-              f"{target:g} ± {DEPTH_TOL_MM:g} mm ({turned / 360:.2f} turns)")
+              f"{target:g} ± {DEPTH_TOL_MM:g} mm ({turned / 360:.2f} turns), {why}")
     # slip: the torque flat at a plateau short of TORQTHR while the wrist turns on and the bolt does
     # not advance (seated or jammed, a rigid grasp would build the torque up)
     hist = n.setdefault("hist", [])

@@ -29,7 +29,11 @@ Ways it goes wrong (each an outcome of `run_down`, from the torque, angle and ad
 * ``cross_thread`` — the bolt enters tilted beyond `cross_thread_tilt_deg`
   (assumed 2°): the flanks gall, friction grows with every turn and the torque
   reaches TORQTHR before the depth window (Epson's ScrewTighten checks the
-  depth at the torque likewise);
+  depth at the torque likewise), built up over turns where a seat's takes degrees;
+* ``seated_high`` / ``seated_deep`` — the torque rose as at a seat (within a few times the
+  angle the joint's stiffness needs from snug to TORQTHR) but short of the depth window or past
+  it: the head seated elsewhere than the program's DEPTH (another bolt length, a hole of
+  another depth, something under the head);
 * ``bottomed`` — the thread is longer than the hole: the tip meets the floor
   and the torque rises with the head not seated;
 * ``stripped`` — the axial force passes the thread's shear strength
@@ -67,6 +71,26 @@ FRICTION_SOLIMP = (0.9999, 0.9999, 1e-3, 0.5, 2.0)
 THREAD_SOLIMP = (0.9999, 0.9999, 1e-4, 0.5, 2.0)
 STRIP_DEG = 30.0             # the torque stays collapsed this far: stripped, not a seating bounce
 RAMP_S = 0.1                 # s: the roll accelerates to its speed
+
+
+SNUG = 0.1                   # of TORQTHR: the torque past the run-down's friction, where the rise starts
+SEAT_RISE_FACTOR = 3.0       # a seat reaches TORQTHR within this many times the joint's clamp angle
+
+
+def verdict(depth_mm: float, target_mm: float, tol_mm: float, floor_mm: float | None, rise_deg: float,
+            seat_rise_deg: float) -> str:
+    """What TORQTHR reached at `depth_mm` means, from the controller's view: ``ok`` in the depth window;
+    ``bottomed`` at the hole's floor (a thread longer than the hole); else by how the torque rose from
+    snug to TORQTHR (`rise_deg` turned): within SEAT_RISE_FACTOR × `seat_rise_deg` (what the joint's
+    clamp slope needs) a seat, ``seated_high`` short of the window or ``seated_deep`` past it; slower,
+    over turns, the galling of a jam: ``cross_thread``."""
+    if abs(depth_mm - target_mm) <= tol_mm:
+        return "ok"
+    if floor_mm is not None and abs(depth_mm - floor_mm) <= tol_mm:
+        return "bottomed"
+    if rise_deg <= SEAT_RISE_FACTOR * seat_rise_deg:
+        return "seated_high" if depth_mm < target_mm else "seated_deep"
+    return "cross_thread"
 
 
 @dataclass(frozen=True)
@@ -117,6 +141,15 @@ class ThreadSpec:
     def clamp_n(self, angle_past_seat_deg: float) -> float:
         """The clamp force from the joint's stiffness after turning past seating."""
         return self.joint_stiffness_n_mm * self.pitch_mm * max(0.0, angle_past_seat_deg) / 360.0
+
+    @property
+    def seat_slope_nm_deg(self) -> float:
+        """The torque's rise per degree past seating (the clamp-angle slope, ISO 16047's lever)."""
+        return self.torque_nm(self.clamp_n(1.0))
+
+    def seat_rise_deg(self, torque_stop_nm: float) -> float:
+        """The angle from snug (SNUG of the stop) to `torque_stop_nm` past seating."""
+        return (1.0 - SNUG) * torque_stop_nm / self.seat_slope_nm_deg
 
 
 def thread_from_cell(bolt, bolt_side, hole, slip_torque_nm: float, tilt_deg: float = 0.0) -> ThreadSpec:
@@ -277,9 +310,8 @@ def run_down(model: mujoco.MjModel, data: mujoco.MjData, thread: ScrewThread, to
     met slowly and the joint's damping adds little to the torque).
 
     The controller's view only (torque, angle, advance): the outcome is
-    ``ok`` (torque reached in the depth window), ``bottomed`` (reached at the
-    hole's floor `floor_mm`, short of the window: the head is not seated),
-    ``cross_thread`` (reached elsewhere short of it), ``no_engagement`` (turned without advancing), ``stripped``
+    ``ok`` (torque reached in the depth window), or `verdict`'s ``bottomed``, ``seated_high``,
+    ``seated_deep``, ``cross_thread``; ``no_engagement`` (turned without advancing), ``stripped``
     (torque collapsed after it had risen), ``grasp_slip`` (the part lags the
     wrist) or ``no_torque`` (max_turns turned, torque never reached)."""
     ts = thread.spec
@@ -289,7 +321,7 @@ def run_down(model: mujoco.MjModel, data: mujoco.MjData, thread: ScrewThread, to
     roll, peak, every = 0.0, 0.0, max(1, int(0.002 / dt))
     step, speed = 0, speed_dps
     start_mm = thread.read(model, data).advance_mm
-    low_since = None
+    low_since = snug = None
     while True:
         roll += speed * dt * min(1.0, step * dt / RAMP_S)
         thread.command(data, roll, push_n)
@@ -311,14 +343,12 @@ def run_down(model: mujoco.MjModel, data: mujoco.MjData, thread: ScrewThread, to
             low_since = st.turns if low_since is None else low_since
         else:
             low_since = None
+        if snug is None and st.torque_nm >= SNUG * torque_stop_nm and st.turns > 0.1:
+            snug = st.turns
         outcome = ""
         if st.torque_nm >= torque_stop_nm:
-            if abs(st.advance_mm - depth_mm) <= depth_tol_mm:
-                outcome = "ok"
-            elif floor_mm is not None and abs(st.advance_mm - floor_mm) <= depth_tol_mm:
-                outcome = "bottomed"
-            else:
-                outcome = "cross_thread"
+            outcome = verdict(st.advance_mm, depth_mm, depth_tol_mm, floor_mm, (st.turns - (snug or 0.0)) * 360.0,
+                              ts.seat_rise_deg(torque_stop_nm))
         elif (st.roll_turns - st.turns) * 360.0 > slip_deg:
             outcome = "grasp_slip"
         elif low_since is not None and (st.turns - low_since) * 360.0 > STRIP_DEG:
