@@ -40,12 +40,22 @@ contact_kw = S.contact_kw       # geom contact parameters as in the cell
 def constraint_force(model: mujoco.MjModel, data: mujoco.MjData, kind: int, obj_id: int) -> float:
     """The summed force of the active constraint rows of one object (an equality, a joint's limit...).
 
-    kind is a mujoco.mjtConstraint value; obj_id the equality's / joint's id."""
+    kind is a mujoco.mjtConstraint value; obj_id the equality's / joint's id. The models ask it
+    every few physics steps of a few dozen rows, for objects of one or two rows: a Python scan of
+    the ids is several times cheaper there than numpy's masks, and sums the same rows in the same order."""
     n = data.nefc
     if n == 0:
         return 0.0
-    rows = (data.efc_type[:n] == kind) & (data.efc_id[:n] == obj_id)
-    return float(np.sum(data.efc_force[:n][rows]))
+    ids = data.efc_id[:n].tolist()
+    rows = [r for r, i in enumerate(ids) if i == obj_id]
+    if not rows:
+        return 0.0
+    types = data.efc_type
+    rows = [r for r in rows if types[r] == kind]
+    force = data.efc_force
+    if len(rows) <= 2:
+        return float(sum(float(force[r]) for r in rows))
+    return float(np.sum(force[rows]))
 
 
 def warnings(data: mujoco.MjData) -> dict[str, int]:
