@@ -36,7 +36,8 @@ def _clean(v):
     if isinstance(v, dict):
         return {k: _clean(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
+        # a cycle's record is mostly short lists of floats (wrench, joints, flange): those inline
+        return [(round(x, 6) if math.isfinite(x) else None) if type(x) is float else _clean(x) for x in v]
     if hasattr(v, "tolist"):
         return _clean(v.tolist())
     return v

@@ -218,7 +218,7 @@ def finite_vector(values: npt.ArrayLike, n: int, what: str) -> FloatArray:
     v = np.asarray(values, dtype=float).reshape(-1)
     if v.shape != (n,):
         raise ValueError(f"{what} needs {n} values, got {v.size}")
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():        # the method, not np.all: this runs several times a cycle
         raise ValueError(f"{what} must be finite numbers")
     return v
 
@@ -226,7 +226,7 @@ def finite_vector(values: npt.ArrayLike, n: int, what: str) -> FloatArray:
 def finite_pose(pose: npt.ArrayLike) -> FloatArray:
     """`pose` as a finite rigid 4×4 transform, or ValueError."""
     t = np.asarray(pose, dtype=float)
-    if t.shape != (4, 4) or not np.all(np.isfinite(t)):
+    if t.shape != (4, 4) or not np.isfinite(t).all():
         raise ValueError("a pose must be a finite 4x4 matrix")
     r = t[:3, :3]
     if (np.max(np.abs(r.T @ r - np.eye(3))) > 1e-6 or np.linalg.det(r) < 0.0
