@@ -59,6 +59,8 @@ NO_ENGAGEMENT_TURNS = 1.25   # a thread catches within its first turn
 OVERSHOOT = 0.01             # of TORQTHR: what the last cycle's turn may carry the torque past it
 SLOPE_DEG = 10.0             # the torque's measured slope: over the last this many degrees
 MIN_TURN_DEG = 0.05          # a cycle's turn cut below this cannot advance: the limit is reached
+LIMIT_HEADROOM = 0.03        # of the cell's torque_limit kept free: the reading's resolution and noise and the
+                             # push's wobble (5 N, 68 mm off the FS6-120A's axis) move |M| too, unpredicted
 
 
 def run(ex, prim, r) -> None:
@@ -83,7 +85,7 @@ def run(ex, prim, r) -> None:
     grip = grip_torque_nm(ex.model, io.part)
     target = prim.depth_mm or prim.turns * prim.pitch_mm
     limits = getattr(ex.cell, "limits", None)
-    limit = limits.torque_nm if limits is not None else math.inf      # on |M| at the sensor
+    limit = (1.0 - LIMIT_HEADROOM) * (limits.torque_nm if limits is not None else math.inf)   # on |M| at the sensor
     seat_slope = io.spec.seat_slope_nm_deg
     ex._event("stroke", stroke=prim.stroke, strokes=prim.strokes, turns=prim.turns,
               depth_mm=round(io.depth_mm(), 3))
@@ -103,7 +105,7 @@ def run(ex, prim, r) -> None:
         moment = io.sensor_moment_nm()
         if (limit - moment) / slope < MIN_TURN_DEG:
             _fail(ex, s, "torque_limit", f"|M| {moment:.3f} N·m at the sensor with {torque:.3f} N·m about the "
-                  f"bolt at {depth:.2f} mm: a further turn would pass the cell's torque_limit {limit:g} N·m "
+                  f"bolt at {depth:.2f} mm: a further turn would pass the cell's torque_limit {limits.torque_nm:g} N·m "
                   f"before TORQTHR {prim.torque_nm:g} N·m")
         da = min(da, (limit - moment) / slope)
         if slow:
