@@ -30,16 +30,17 @@ Run = FasteningRun
 
 
 def run_task(tmp_path: Path, line: str, parts: list[str], plan_cell=None, run_cell=None, seed: int = 1,
-             host: tuple[str, str, float] | None = None, grasp_tilt_deg: float = 0.0,
+             host: tuple[str, str, float] | None = None, grasp_tilt_deg: float = 0.0, axial_mm: float = 0.0,
              cycle_s: float | None = None) -> Run:
     """Plan `line` on `plan_cell` (the thesis cell), run its mating on a sim of `run_cell` (the same
     unless the real cell differs from the model), from the position pose with the part held.
-    `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN); `cycle_s` the
-    control cycle (default: the sensor's data rate)."""
+    `host` = (part, hole side, depth): a part already in a hole (PEG1 for PEG_RETAIN); `axial_mm` the
+    part held lower in the fingers than believed (+: its tip lower); `cycle_s` the control cycle
+    (default: the sensor's data rate)."""
     plan_cell, step, sides = plan_task(tmp_path, line, plan_cell, host)
     return run_fastening(plan_cell, step, sides, parts, tmp_path / "trace.jsonl",
-                         run_cell=run_cell, seed=seed, host=host, errors=Errors(grasp_tilt_deg=grasp_tilt_deg),
-                         cycle_s=cycle_s)
+                         run_cell=run_cell, seed=seed, host=host, cycle_s=cycle_s,
+                         errors=Errors(grasp_tilt_deg=grasp_tilt_deg, axial_mm=axial_mm))
 
 
 def plan_task(tmp_path: Path, line: str, plan_cell=None, host: tuple[str, str, float] | None = None):
