@@ -99,6 +99,8 @@ class FasteningIO:
         """How far the commanded turn is ahead of the encoders' (signed, locking sense +): the
         position servo's error, whose stiffness is the torque the wrist can put through the part."""
         t, e = self.target, self.tip_in_host()
+        if t is None:                         # nothing commanded yet: no lead
+            return 0.0
         lead = math.degrees(math.atan2(t[1, 0], t[0, 0]) - math.atan2(e[1, 0], e[0, 0]))
         return (lead + 180.0) % 360.0 - 180.0
 

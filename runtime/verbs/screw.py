@@ -105,7 +105,7 @@ def run(ex, prim, r) -> None:
         moment = io.sensor_moment_nm()
         if (limit - moment) / slope < MIN_TURN_DEG:
             _fail(ex, s, "torque_limit", f"|M| {moment:.3f} N·m at the sensor with {torque:.3f} N·m about the "
-                  f"bolt at {depth:.2f} mm: a further turn would pass the cell's torque_limit {limits.torque_nm:g} N·m "
+                  f"bolt at {depth:.2f} mm: a further turn would pass the cell's torque_limit {limit / (1.0 - LIMIT_HEADROOM):g} N·m "
                   f"before TORQTHR {prim.torque_nm:g} N·m")
         da = min(da, (limit - moment) / slope)
         if slow:
