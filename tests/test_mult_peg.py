@@ -80,3 +80,24 @@ def test_both_pins_go_in_with_a_yaw_error_within_5_um_in_each_hole(root, thesis_
     assert all(touched) and max(worst) <= 5.0, worst            # both bores met, neither sunk into
     assert abs(scenes.realised_error(io, 1.0)["yaw_deg"]) < 0.1   # the yaw taken out
     assert r.corrections.yaw >= 1
+
+
+def test_a_pin_on_the_face_is_found_by_turning_about_the_axis(root, thesis_cell):
+    """A 0.69 mm lateral error and a 0.9° yaw (a draw of the ±0.5 mm / ±1° bench): one pin stands
+    0.46 + 15·sin 0.9° = 0.70 mm across the pattern off its hole, beyond the 0.5 mm chamfer, and
+    lands on the face. The one-peg slide and spiral lost the hole here (lost_hole after 12 s);
+    the turn about the hole axis (admittance._pin_sweeps) finds the mouth and both pins go in."""
+    from runtime.control import get_strategy
+    from runtime.sim import scenes
+    from runtime.sim.cell import SimCell
+    ins = _fork_insert(root)
+    sim = SimCell.from_cell(thesis_cell, seed=3, objects=["FORK"], holes=["BLOCKS_SIDE7"])
+    sim.reset(7)
+    io = scenes.peg_over_hole(sim, "FORK_SIDE1", "BLOCKS_SIDE7", height_mm=1.0, offset_mm=(0.52, 0.46),
+                              tilt_deg=(0.0, 0.08), grasp_tilt_deg=(0.45, 0.0), grasp_yaw_deg=-0.9,
+                              grasp_error_mm=(0.0, 0.0, 0.21))
+    assert io.pin_pattern_mm == ((-15.0, 0.0), (15.0, 0.0))
+    r = get_strategy("admittance").run(io, ins)
+    assert r.ok, (r.failure, r.detail)
+    assert r.corrections.search >= 1 and r.time_in("yaw_correction") > 0.0   # on the face, found by a turn
+    assert sim.peg_depth_mm("FORK_SIDE1", "BLOCKS_SIDE7") == pytest.approx(ins.depth_mm, abs=0.3)

@@ -112,6 +112,16 @@ class AdmittanceGains:
     search_radius_mm: float = 3.0       # beyond this the hole is lost
     search_block_n: float = 3.0         # a lateral force this big against the way blocks a leg
     search_drop_mm: float = 0.1         # the tip dropping this much: the chamfer is found
+    # A pin pattern stalled on the face (the entrance's three-point state: one pin in its
+    # chamfer, centred by it, the other off its hole by the pattern's yaw, 2·s·ψ across the
+    # pattern, 0.52 mm for the FORK at 1°, beyond its 0.5 mm chamfer): a turn about the
+    # hole axis carries the pin on the face across its hole's mouth (_pin_sweeps). The pin
+    # farthest from the pivot crosses a chamfer width in no fewer than this many cycles,
+    # so the light push has the cycles to drop it in; 4 cycles of the sensor's ±0.1 N noise
+    # average to well under the 0.1 mm drop that ends the search.
+    sweep_cycles_per_chamfer: float = 4.0
+    sweep_loaded_ratio: float = 0.5     # the push acts past half a pin's lever: that pin carries it
+                                        # (both on the face share it: lever ~0; one alone: ~s)
 
 
 class AdmittanceInsert:
@@ -307,6 +317,8 @@ class _Run:
         self._here = np.zeros(2)
         # M = r × F with F = (0, 0, push) up on the peg: the rim touches at
         # u = (-My, Mx)/|M| of the moment on the peg, so the hole lies at -u.
+        if self._pin_sweeps():
+            return
         mo = -w[3:5]
         u = np.array([-mo[1], mo[0]])
         u = u / max(float(np.linalg.norm(u)), 1e-12)
@@ -348,3 +360,67 @@ class _Run:
             self._here = self._here + d
             dz = -float(np.clip(self.gz * (f_search + w[2]), -g.back_speed_mm_s * dt, self.v * dt))
             sup.move(d[0], d[1], dz)
+
+    # -- a pin pattern: one pin on the face ---------------------------------------
+    def _pin_sweeps(self) -> bool:
+        """A pin pattern stalled at the entrance: turn it about the hole axis until the tip
+        drops (True), before the slide and spiral of one peg. Which turn the wrench says:
+        * the pair force of a yaw (|Mz| at the yaw rule's threshold, both pins on their
+          chamfers pushed opposite ways): about the pattern's centre, along -Mz first;
+        * one pin carrying the push (the three-point state, the other in its chamfer):
+          about the pin in the hole, then about the loaded one. A vertical push F on the
+          part at (px, py) is a moment on it of (py·F, -px·F): that says where it acts;
+        * neither (both pins on the face): about the centre, both ways."""
+        pins = tuple(getattr(self.sup.io, "pin_pattern_mm", ()) or ())
+        if self.yaw is None or len(pins) < 2:
+            return False
+        w = self.wf if self.wf is not None else self.sup.read()
+        push = -float(w[2])
+        centre = np.zeros(2)
+        if abs(float(w[5])) >= self.yaw.mz_th_nm or push <= 0.0:
+            return self._sweep_about(centre, -1.0 if w[5] > 0 else 1.0)
+        at = np.array([float(w[4]), -float(w[3])]) * 1000.0 / push       # (px, py), mm
+        loaded = max(pins, key=lambda q: float(np.dot(q, at)))
+        if float(np.dot(loaded, at)) < self.g.sweep_loaded_ratio * float(np.dot(loaded, loaded)):
+            return self._sweep_about(centre, 1.0)
+        pivot = min((q for q in pins if q is not loaded), key=lambda q: float(np.dot(q, at)))
+        return self._sweep_about(np.array(pivot), 1.0) or self._sweep_about(np.array(loaded), 1.0)
+
+    def _sweep_speed(self, reach_mm: float) -> float:
+        """deg/s: the farthest pin crosses a chamfer width in sweep_cycles_per_chamfer cycles,
+        and never faster than the search speed (itself within the plan's SPEED)."""
+        v = min(self.g.search_speed_mm_s, geometry(self.p, "chamfer_mm") / (self.g.sweep_cycles_per_chamfer * self.dt))
+        return math.degrees(v / max(reach_mm, 1e-9))
+
+    def _sweep_about(self, pivot: np.ndarray, first: float) -> bool:
+        """Turn the part about `pivot` (mm from the pattern's centre, {H}) to ψ along `first`
+        (±1), then to the other side, then back (ψ the yaw rule's bound), with the light push;
+        True when the tip drops. The centre stays on the circle about the pivot:
+        c = pivot + R(ψ)(-pivot)."""
+        sup, g, dt, yaw = self.sup, self.g, self.dt, self.yaw
+        reach = max(float(np.linalg.norm(q - pivot)) for q in map(np.array, self.sup.io.pin_pattern_mm))
+        step = self._sweep_speed(reach) * dt
+        f_search = g.search_force_ratio * self.f_d
+        psi = 0.0
+        sup.set_phase("yaw_correction")
+        sup.count("yaw")
+
+        def centre(a: float) -> np.ndarray:
+            c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+            return pivot + np.array([[c, -s], [s, c]]) @ (-pivot)
+
+        for target in (first * yaw.max_deg, -first * yaw.max_deg, 0.0):
+            while abs(target - psi) > 1e-9:
+                w = sup.read()
+                self._filtered(w)
+                if sup.depth() > self._search_start + g.search_drop_mm or sup.depth() >= self.p.depth_mm:
+                    sup.set_phase("compliant_insertion")
+                    return True
+                d = float(np.clip(target - psi, -step, step))
+                dxy = centre(psi + d) - centre(psi)
+                psi += d
+                yaw.turned_deg += d
+                self._here = self._here + dxy
+                dz = -float(np.clip(self.gz * (f_search + w[2]), -g.back_speed_mm_s * dt, self.v * dt))
+                sup.move(dxy[0], dxy[1], dz, 0.0, 0.0, d)
+        return False

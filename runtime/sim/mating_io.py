@@ -114,6 +114,12 @@ class SimMatingIO(MatingFrames):
         pattern = self.sim.cell.sides[self.peg_side].pattern_mm or ()
         return max((float(np.hypot(px, py)) for px, py in pattern), default=0.0) if len(pattern) > 1 else 0.0
 
+    @property
+    def pin_pattern_mm(self) -> tuple:
+        """The pins' (x, y) about the pattern's centre in the part's end frame (() for one peg)."""
+        pattern = self.sim.cell.sides[self.peg_side].pattern_mm or ()
+        return tuple((float(px), float(py)) for px, py in pattern) if len(pattern) > 1 else ()
+
     # ------------------------------------------------------------ helpers
     def _robot(self):
         return self.sim.robot
