@@ -25,6 +25,14 @@ What is added to the thesis's algorithm (§5.3.3, Fig 5.5), in its own style:
 * the admittance strategy turns about the axis every cycle along −Mz (low-
   passed, a deadband of two counts), with the loop gain on the hand's stiffest
   yaw (the roll servo's 100 N·m/rad, arm.py), and never further than 2.5° in all.
+* the admittance strategy's search, when the pattern stalls on the face, turns
+  it about the hole axis before the one-peg slide and spiral
+  (admittance._pin_sweeps): about the centre along -Mz when the pair shows; else
+  about the pin in its chamfer when the push's lever (M = p × F) says the other
+  pin carries it (a pin's lateral error plus its share of the yaw, up to
+  0.5 + 15·sin 1° = 0.76 mm, is beyond the 0.5 mm chamfer: that pin lands on
+  the face while its chamfer centres the other); the far pin crosses a chamfer
+  width in four loop cycles at most.
 
 The dual-peg contact states (two pins each on a chamfer; one pin in its bore and
 the other on its rim, a three-point state that jams when the yaw pins the part)
