@@ -35,7 +35,7 @@ def test_the_links_stand_where_the_d_h_table_and_urs_offsets_put_them(cell):
     sim = SimCell.from_cell(cell, seed=0, objects=["FORK"], holes=[])
     m, d = sim.model, sim.data
     assert [m.geom(n).contype for n in SHAPES] == [[4]] * len(SHAPES)     # arm shapes: they meet the cell
-    d.qpos[sim._jnt_qpos] = np.radians(cell.robot.home_joints_deg)
+    d.qpos[sim.arm_qpos_slots()] = np.radians(cell.robot.home_joints_deg)
     mujoco.mj_forward(m, d)
     flange = d.xpos[m.body("arm_flange").id] * 1000.0
     # home: the upper arm up, 138 mm out along the shoulder axis (−y here), the forearm level 7 mm out
@@ -48,7 +48,7 @@ def test_the_links_stand_where_the_d_h_table_and_urs_offsets_put_them(cell):
     assert min(w3[:, 2]) == pytest.approx(flange[2]) and max(w3[:, 2]) == pytest.approx(flange[2] + 99.6)
     assert sim.arm_contacts() == []
     # stretched out along −x at the shoulder's height, the elbow housing is on BLOCKS (top 120 mm)
-    d.qpos[sim._jnt_qpos] = 0.0
+    d.qpos[sim.arm_qpos_slots()] = 0.0
     mujoco.mj_forward(m, d)
     assert ("elbow", "BLOCKS") in sim.arm_contacts()
 
