@@ -60,6 +60,9 @@ def add_arguments(parser):
                         help="IDEALISED: noise-free sensor and the loop at the sensor's data rate (the FS6-120A's 240 Hz; "
                              "named in the output)")
     parser.add_argument("--ideal-sensor", action="store_true", help="IDEALISED: noise-free, drift-free sensor only")
+    parser.add_argument("--reduced", action="store_true",
+                        help="the reduced scene: only the inserted part and the bench's hole cut (the other holes "
+                             "solid); the same physics, faster; named in the output")
     parser.add_argument("--rcc", choices=("cell", "on", "off"), default="cell",
                         help="mount the cell model's remote-centre compliance ([rcc]): as its `fitted` says "
                              "(cell, the default), on, or off")
@@ -151,15 +154,15 @@ def main(args) -> int:
         rate = args.rate if args.rate is not None else (sensor.rate_hz if args.ideal else 0.0)
         factory = bench.SimTrialFactory(cell_path=os.path.abspath(comp.cell_path), peg=ins.peg_side,
                                         hole_side=ins.hole_side, rate_hz=rate,
-                                        ideal_sensor=args.ideal or args.ideal_sensor,
+                                        ideal_sensor=args.ideal or args.ideal_sensor, reduced=args.reduced,
                                         rcc={"cell": None, "on": True, "off": False}[args.rcc])
         try:
             factory.conditions()
         except ValueError as exc:
             raise UsageError(str(exc)) from None
     else:
-        if args.rate is not None or args.ideal or args.ideal_sensor or args.rcc != "cell":
-            raise UsageError("--rate, --ideal and --rcc apply to the sim cell; the quasi-static cell has its own fixed model")
+        if args.rate is not None or args.ideal or args.ideal_sensor or args.rcc != "cell" or args.reduced:
+            raise UsageError("--rate, --ideal, --reduced and --rcc apply to the sim cell; the quasi-static cell has its own fixed model")
         factory = bench.QuasiStaticTrialFactory()
     total = args.trials * len(names)
     workers = min(args.workers, total)

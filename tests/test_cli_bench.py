@@ -44,10 +44,25 @@ def test_bench_json_shape(capsys):
                                   ["bench", PROG, "--rate", "500", "--trials", "1"],
                                   ["bench", PROG, "--cell-kind", "quasistatic", "--ideal", "--trials", "1"],
                                   ["bench", PROG, "--cell-kind", "quasistatic", "--rcc", "on", "--trials", "1"],
+                                  ["bench", PROG, "--cell-kind", "quasistatic", "--reduced", "--trials", "1"],
                                   ["bench", PROG, "--rcc", "maybe", "--trials", "1"]])
 def test_bench_usage_errors(argv, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and "Traceback" not in err
+
+
+def test_the_reduced_scene_is_named_and_gives_the_same_trials(capsys):
+    """--reduced cuts only the bench's hole: the same physics for the insertion, so the same
+    trial bit for bit (what makes it a speed-up and not another condition)."""
+    argv = ["bench", PROG, "--trials", "2", "--workers", "1", "--json", "--seed", "2", "--strategies", "admittance"]
+    code, out, err = run(argv, capsys)
+    assert code == 0, err
+    code, out_r, err = run(argv + ["--reduced"], capsys)
+    assert code == 0, err
+    whole, reduced = json.loads(out), json.loads(out_r)
+    assert "scene" not in whole["conditions"]
+    assert reduced["conditions"]["scene"] == "reduced: only PEG3 and the hole BLOCKS_SIDE4"
+    assert reduced["trials_detail"] == whole["trials_detail"]
 
 
 def test_bench_announces_its_trials_and_an_estimate_before_it_starts(capsys, monkeypatch):

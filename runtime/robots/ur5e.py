@@ -70,10 +70,12 @@ _SAME_DEG = 1e-7                # two solutions closer than this are one
 
 def dh_transform(theta_rad: float, link: DHLink) -> FloatArray:
     """A_i = Rz(θ)·Tz(d)·Tx(a)·Rx(α)."""
-    ct, st = math.cos(theta_rad), math.sin(theta_rad)
     al = math.radians(link.alpha_deg)
-    ca, sa = math.cos(al), math.sin(al)
-    a, d = link.a_mm, link.d_mm
+    return _dh(theta_rad, math.cos(al), math.sin(al), link.a_mm, link.d_mm)
+
+
+def _dh(theta_rad: float, ca: float, sa: float, a: float, d: float) -> FloatArray:
+    ct, st = math.cos(theta_rad), math.sin(theta_rad)
     return np.array([[ct, -st * ca, st * sa, a * ct],
                      [st, ct * ca, -ct * sa, a * st],
                      [0.0, sa, ca, d],
@@ -83,6 +85,17 @@ def dh_transform(theta_rad: float, link: DHLink) -> FloatArray:
 def _wrap_rad(x: float) -> float:
     """Into (−π, π]."""
     return x - 2.0 * math.pi * math.ceil((x - math.pi) / (2.0 * math.pi))
+
+
+def _new_solution(q: tuple, found: list) -> bool:
+    """q is not within _SAME_DEG of every joint of any solution found (one merged by a singularity)."""
+    for other in found:
+        for x, y in zip(q, other):
+            if abs(x - y) >= _SAME_DEG:
+                break
+        else:
+            return False
+    return True
 
 
 class Ur5e(RobotBase):
@@ -152,9 +165,18 @@ class Ur5e(RobotBase):
     def forward(self, joints_deg: npt.ArrayLike) -> FloatArray:
         q = np.radians(finite_vector(joints_deg, 6, "joints"))
         t = np.eye(4)
-        for theta, link in zip(q, self.links):
-            t = t @ dh_transform(float(theta), link)
+        for theta, (ca, sa, a, d) in zip(q.tolist(), self._dh_constants):
+            t = t @ _dh(theta, ca, sa, a, d)
         return t
+
+    @functools.cached_property
+    def _dh_constants(self) -> tuple[tuple[float, float, float, float], ...]:
+        """Each link's cos α, sin α, a and d: what dh_transform computes of them on every call."""
+        out = []
+        for link in self.links:
+            al = math.radians(link.alpha_deg)
+            out.append((math.cos(al), math.sin(al), link.a_mm, link.d_mm))
+        return tuple(out)
 
     def inverse(self, pose: npt.ArrayLike) -> Solutions:
         """Every branch and every ±360° alias within the joint limits."""
@@ -166,40 +188,54 @@ class Ur5e(RobotBase):
 
     def nearest(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Solution:
         current = finite_vector(current_joints_deg, 6, "current joints")
-        branches, warnings = self._branches(finite_pose(pose), wrist_hint_rad=math.radians(current[5]))
+        branches, warnings = self._branches(finite_pose(pose), wrist_hint_rad=math.radians(current[5]),
+                                            as_lists=True)
         # The distance is a sum over joints and the limits are per joint, so
-        # each joint's alias is chosen on its own.
+        # each joint's alias is chosen on its own. The inner loop of every
+        # Cartesian move (500 times a simulated second on the UR5e): plain
+        # floats, and a branch is left as soon as its partial sum of squares
+        # is no better than the best (the sum only grows: the same choice).
         cur = current.tolist()
         best: list[float] | None = None
         best_cost = math.inf
+        bounds = self._alias_bounds
         for branch in branches:
             cost = 0.0
             pick = []
-            for v, c, (lo, hi) in zip(branch.tolist(), cur, self.joint_limits_deg):
+            for v, c, (lo, hi) in zip(branch, cur, bounds):
                 near, gap = math.nan, math.inf
                 for x in (v, v + 360.0, v - 360.0):
-                    if lo - 1e-9 <= x <= hi + 1e-9 and abs(x - c) < gap:
+                    if lo <= x <= hi and abs(x - c) < gap:
                         near, gap = x, abs(x - c)
                 if gap == math.inf:
                     break
                 pick.append(near)
                 cost += gap * gap
+                if cost >= best_cost:
+                    break
             else:
                 if cost < best_cost:
                     best, best_cost = pick, cost
         if best is None:
-            self._none_within_limits(branches)
+            self._none_within_limits([np.array(b) for b in branches])
         return Solution(np.array(best), warnings)
+
+    @functools.cached_property
+    def _alias_bounds(self) -> tuple[tuple[float, float], ...]:
+        """Each joint's limits widened by the 1e-9° of rounding an alias may be off by."""
+        return tuple((lo - 1e-9, hi + 1e-9) for lo, hi in self.joint_limits_deg)
 
     def _none_within_limits(self, branches: list[FloatArray]) -> NoReturn:
         """Unreachable, naming the limits the first branch breaks."""
         raise_violations(self.joint_violations(branches[0]))
         raise Unreachable("no solution is within the joint limits")
 
-    def _branches(self, t: FloatArray, wrist_hint_rad: float) -> tuple[list[FloatArray], tuple[str, ...]]:
+    def _branches(self, t: FloatArray, wrist_hint_rad: float,
+                  as_lists: bool = False) -> tuple[list, tuple[str, ...]]:
         """The up to eight closed-form solutions (degrees, each in (−180°, 180°]),
-        merged where a singularity makes two the same, and the warnings.
-        Plain floats: this is the inner loop of every Cartesian move."""
+        merged where a singularity makes two the same, and the warnings: arrays, or
+        tuples of floats with `as_lists`. Plain floats: this is the inner loop of
+        every Cartesian move."""
         d1, d4, d5, d6, a2, a3 = self._d1, self._d4, self._d5, self._d6, self._a2, self._a3
         (nx, ox, ax, px), (ny, oy, ay, py), (nz, oz, az, pz) = t[:3].tolist()
         wx, wy, wz = px - d6 * ax, py - d6 * ay, pz - d6 * az          # wrist centre p5
@@ -264,8 +300,10 @@ class Ur5e(RobotBase):
                 for s3 in elbows:
                     t3 = math.atan2(s3, c3)
                     t2 = math.atan2(v, u) - math.atan2(a3 * s3, a2 + a3 * c3)
-                    q = tuple(math.degrees(_wrap_rad(x)) for x in (t1, t2, t3, t234 - t2 - t3, t5, t6))
-                    if not any(max(abs(x - y) for x, y in zip(q, other)) < _SAME_DEG for other in out):
+                    q = (math.degrees(_wrap_rad(t1)), math.degrees(_wrap_rad(t2)),
+                         math.degrees(_wrap_rad(t3)), math.degrees(_wrap_rad(t234 - t2 - t3)),
+                         math.degrees(_wrap_rad(t5)), math.degrees(_wrap_rad(t6)))
+                    if _new_solution(q, out):
                         out.append(q)
         if not out:
             if too_far:
@@ -273,7 +311,7 @@ class Ur5e(RobotBase):
                                   f"the {self.name}'s upper arm and forearm reach {longest:.1f} mm")
             raise Unreachable(f"too close: joint 2 to joint 4 would span {max(too_near):.1f} mm; the "
                               f"{self.name}'s arm cannot fold closer than {shortest:.1f} mm")
-        return [np.array(q) for q in out], tuple(warnings)
+        return (out if as_lists else [np.array(q) for q in out]), tuple(warnings)
 
     def _aliases(self, q: FloatArray) -> list[FloatArray]:
         """q with each joint also shifted by ±360° where its range allows, within all limits."""
