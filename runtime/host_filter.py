@@ -14,3 +14,12 @@ def host_average(sensor) -> int:
     if sensor.kind != "ur5e-ft":
         return 1
     return max(1, round(HOST_AVERAGE_S * sensor.rate_hz))
+
+
+def reading_sigma(sensor) -> tuple[float, float] | None:
+    """The 1σ noise of a reading as the host uses it (N, N·m): the datasheet's precision per
+    reading over √(the readings averaged); None for a sensor the cell model gives no precision."""
+    if sensor.force_precision_n is None or sensor.torque_precision_nm is None:
+        return None
+    n = host_average(sensor)
+    return sensor.force_precision_n / n ** 0.5, sensor.torque_precision_nm / n ** 0.5

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from runtime import geometry as G
+from runtime.host_filter import reading_sigma
 from runtime.robots.base import Unreachable
 
 
@@ -51,6 +52,9 @@ class MatingFrames:
         self._R_H_S = cell.T_H_S(hole_side)[:3, :3]           # under the fixture (fixed)
         self._T_S_B_inv = G.inverse(cell.T_S_B.matrix())
         self.unreachable_deg = 0.0
+        # What a strategy may know of its sensor: the 1σ of a reading as the host takes it (the
+        # datasheet's, not the simulator's noise setting).
+        self.reading_sigma = reading_sigma(cell.sensor)
 
     def sensor_in_base_inv(self, flange_in_base: np.ndarray) -> np.ndarray:
         """{B} in {S}: fixed under the fixture, the inverse flange pose at the flange."""

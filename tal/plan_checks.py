@@ -133,12 +133,13 @@ def _moment_stop(step: P.Step, task: Task) -> list[Diagnostic]:
 def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     """Insertion thresholds (Whitney's, from the cell's angular_error, or the instruction's) that the
     sensor's 1σ noise crosses by itself: the strategy would take noise for contact."""
-    from runtime.host_filter import host_average
+    from runtime.host_filter import host_average, reading_sigma
     s = cell.sensor
-    if s.force_precision_n is None or s.torque_precision_nm is None:
+    sigma = reading_sigma(s)              # the host's mean of n readings: σ / √n
+    if sigma is None:
         return []
-    n = host_average(s)                   # the host's mean of n readings: σ / √n
-    sf, sm = s.force_precision_n / n ** 0.5, s.torque_precision_nm / n ** 0.5
+    n = host_average(s)
+    sf, sm = sigma
     out = []
     for prim in step.primitives:
         if type(prim) is not P.Insert:

@@ -14,10 +14,12 @@ from .io import MatingIO, StaleSensorError
 from .params import InsertParams
 from .result import FAILURES, PHASES, CycleSample, MatingResult
 from .thesis import ThesisInsert
+from .wrist import WristInsert
 
 STRATEGIES = {
     "thesis": ThesisInsert,          # §5.3.3, Fig 5.5/5.6, Appendix G
     "admittance": AdmittanceInsert,  # compliant insertion, tilt alignment, search
+    "wrist": WristInsert,            # a six-joint arm with a noisy flange sensor (the UR5e)
 }
 
 # What a plan's strategy "auto" means.
@@ -36,4 +38,4 @@ def get_strategy(name: str):
 
 __all__ = ["STRATEGIES", "DEFAULT_STRATEGY", "get_strategy", "MatingIO", "StaleSensorError",
            "InsertParams", "MatingResult", "CycleSample", "FAILURES", "PHASES",
-           "ThesisInsert", "AdmittanceInsert"]
+           "ThesisInsert", "AdmittanceInsert", "WristInsert"]
