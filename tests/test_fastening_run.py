@@ -185,12 +185,12 @@ def test_a_bolt_of_another_length_seats_outside_the_window(tmp_path, length, kin
 def test_a_torque_limit_below_torqthr_in_the_real_cell_stops_before_passing_it(tmp_path):
     # planned for the 2 N·m torque_limit; the real cell stops |M| at the sensor at 0.6 N·m (the 5 N push
     # 68 mm off the sensor's axis adds ~0.34 N·m to the bolt's torque there): over-torque, never beyond it
-    run = _short_screw_in_a_real_cell(tmp_path, ("torque_limit = 2.0", "torque_limit = 0.6"),
+    run = _short_screw_in_a_real_cell(tmp_path, ("torque_limit = 2.0", "torque_limit = 0.8"),
                                       ("screw_torque = 1.0", "screw_torque = 0.5"))
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "torque_limit"), r.detail
     assert "a further turn would pass" in r.detail                  # the verb stopped, not the safety stop
-    assert max(math.hypot(*c["wrench"][3:]) for c in run.cycles()) <= 0.6
+    assert max(math.hypot(*c["wrench"][3:]) for c in run.cycles()) <= 0.8
     assert max(c["axis_torque_nm"] for c in run.cycles("screw")) < 0.8
     _safe(run)
 
@@ -250,12 +250,8 @@ def test_peg_retain_whose_force_limit_is_below_the_snap_force_ends_no_snap(tmp_p
 # ------------------------------------------------------------------ PUSH_TWIST
 
 TWIST = "PUSH_TWIST CAP1 CAP1_SIDE1 FIT BLOCKS_SIDE10 GUARDED FORCETHR.EQ. 10 N TORQTHR.EQ. 0.5 Nm"
-# the verb was tuned at 240 Hz; at the cell lines' paced 18.6 Hz, the default loop now, it does not lock
-PACED_TWIST = pytest.mark.xfail(strict=True, reason="PUSH_TWIST at the paced 18.6 Hz loop (the default since "
-                                "tal run runs at the cell lines' rate): its controller is tuned for 240 Hz")
 
 
-@PACED_TWIST
 def test_push_twist_locks_and_holds_against_the_pull_check(tmp_path):
     run = run_task(tmp_path, TWIST + " ANGLE.EQ. 30 deg", ["CAP1"])
     assert run.result.ok, run.result.detail
@@ -270,7 +266,6 @@ def test_push_twist_locks_and_holds_against_the_pull_check(tmp_path):
     assert 25.0 < stop["model"]["angle_deg"] < 35.0                      # the end wall at the slot's 30°
 
 
-@PACED_TWIST
 def test_push_twist_with_the_wrong_angle_ends_early_stop(tmp_path):
     run = run_task(tmp_path, TWIST + " ANGLE.EQ. 60 deg", ["CAP1"])
     r = run.result

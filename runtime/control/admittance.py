@@ -398,7 +398,9 @@ class _Run:
         True when the tip drops. The centre stays on the circle about the pivot:
         c = pivot + R(ψ)(-pivot)."""
         sup, g, dt, yaw = self.sup, self.g, self.dt, self.yaw
-        reach = max(float(np.linalg.norm(q - pivot)) for q in map(np.array, self.sup.io.pin_pattern_mm))
+        assert yaw is not None                   # only a pin pattern's search turns (it has a yaw rule)
+        pattern = getattr(self.sup.io, "pin_pattern_mm")      # a pin pattern's IO (runtime/sim/mating_io.py)
+        reach = max(float(np.linalg.norm(q - pivot)) for q in map(np.array, pattern))
         step = self._sweep_speed(reach) * dt
         f_search = g.search_force_ratio * self.f_d
         psi = 0.0

@@ -158,7 +158,8 @@ class _Run:
         ff = self.v * dt * min(1.0, max(0.0, (f_d - push) / fade)) if fade > 0.0 else 0.0
         dz = -float(np.clip(max(g.axial_gain_mm_s_n * dt * (f_d - push), ff), -self.v * dt, self.v * dt))
         dz = max(dz, -(self.p.depth_mm - depth))
-        self.sup.move(*self._lateral(wf, deadband), dz)
+        dx, dy = self._lateral(wf, deadband)
+        self.sup.move(float(dx), float(dy), dz)
 
     def _lateral(self, wf, deadband: bool = True) -> np.ndarray:
         g, dt = self.g, self.dt
