@@ -183,8 +183,9 @@ def test_a_bolt_of_another_length_seats_outside_the_window(tmp_path, length, kin
 
 
 def test_a_torque_limit_below_torqthr_in_the_real_cell_stops_before_passing_it(tmp_path):
-    # planned for the 2 N·m torque_limit; the real cell stops |M| at the sensor at 0.6 N·m (the 5 N push
-    # 68 mm off the sensor's axis adds ~0.34 N·m to the bolt's torque there): over-torque, never beyond it
+    # planned for the 2 N·m torque_limit; the real cell stops |M| at the sensor at 0.8 N·m (the 5 N push
+    # 68 mm off the sensor's axis adds ~0.34 N·m to the bolt's torque there; at the paced loop the guarded
+    # contact alone reaches ~0.74 N·m): over-torque, never beyond it
     run = _short_screw_in_a_real_cell(tmp_path, ("torque_limit = 2.0", "torque_limit = 0.8"),
                                       ("screw_torque = 1.0", "screw_torque = 0.5"))
     r = run.result
