@@ -506,11 +506,15 @@ def plot_campaign(rows, path: str | Path, dpi: int = 110, cell_values: dict | No
     axes = fig.subplots(2, len(variables), squeeze=False)
     for j, var in enumerate(variables):
         m = marginal(rows, var)
-        values = [str(v) for v in sorted({v for s in m.values() for v, _ in s}, key=value_order)]
-        pos = {v: i for i, v in enumerate(values)}
         cell = cell_values or {}
+
+        def order(v, var=var):              # "cell" where its value puts it on the axis (18.6 Hz before 41)
+            return value_order(cell[var] if v == "cell" and var in cell else v)
+        values = [str(v) for v in sorted({v for s in m.values() for v, _ in s}, key=order)]
+        pos = {v: i for i, v in enumerate(values)}
         shown = [f"cell ({cell[var]:.3g})" if v == "cell" and var in cell else v for v in values]
         for k, (strategy, series) in enumerate(sorted(m.items())):
+            series = sorted(series, key=lambda vs: order(vs[0]))
             x = [pos[str(v)] + 0.08 * (k - (len(m) - 1) / 2) for v, _ in series]
             p = [100 * s["success_rate"] for _, s in series]
             lo = [100 * (s["success_rate"] - s["ci95"][0]) for _, s in series]
