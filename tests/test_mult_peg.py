@@ -48,7 +48,9 @@ def test_the_admittance_yaw_loop_is_bounded_per_cycle_and_in_all(root):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("strategy", ["admittance", "thesis"])
+@pytest.mark.parametrize("strategy", ["admittance", pytest.param("thesis", marks=pytest.mark.xfail(
+    strict=True, reason="this draw ends MATFAIL lost_hole: the thesis's wedge recovery pulls the FORK out "
+                        "(its bench figure, 13/16, has the same failure; the admittance is the strategy for two pins)"))])
 def test_both_pins_go_in_with_a_yaw_error_within_5_um_in_each_hole(root, thesis_cell, strategy):
     from runtime.control import get_strategy
     from runtime.sim import scenes

@@ -124,16 +124,19 @@ def test_sim_a_failed_insertion_is_pulled_out_and_the_next_instruction_runs(stil
 
 
 @pytest.mark.slow
-def test_sim_the_issue_crimp_then_a_good_one(thesis_cell):
-    """The issue's case: CRIP_SHT at 40 N fails (MATFAIL); the arm no longer presses or holds."""
+def test_sim_the_issue_crimp_at_40_n_now_presses_then_a_good_one(thesis_cell):
+    """The issue's case: CRIP_SHT at 40 N ended MATFAIL no_force when every press had a fixed 1 mm of
+    travel; the travel now comes from the pressed parts' stiffness (issue 12), so it presses and holds its
+    dwell, and afterwards the arm neither presses nor holds (SHEET1 is then crimped: no second one). (A failed press's recovery:
+    test_a_failed_press_is_relieved_and_its_part_put_back_where_it_was_grasped.)"""
     from runtime.sim.backend import SimBackend
     s = Session(thesis_cell, lambda m: SimBackend(m, seed=0))
     try:
         assert s.submit("PROV_TEMP_SUP SUPPORT1 SUPPORT1_SIDE1 AGAINST FIXTURE_SIDE1 FREE_MOVE").ok
         o = s.submit("CRIP_SHT SHEET1 SHEET1_SIDE1 AGAINST BLOCKS_SIDE3 GUARDED FORCETHR.EQ. 40 N DWELL.EQ. 0.5 s")
-        assert o.result.robstate == MATFAIL and o.recovery.ok and o.recovery.returned == ["SHEET1"]
+        assert o.ok, o.result.detail
+        assert o.result.peak_force_n >= 40.0 * 0.95
         assert s.where()["held"] is None and abs(s.where()["wrench"][2]) < 1.0
-        assert s.submit("CRIP_SHT SHEET1 SHEET1_SIDE1 AGAINST BLOCKS_SIDE3 GUARDED FORCETHR.EQ. 20 N DWELL.EQ. 0.5 s").ok
     finally:
         s.close()
 
