@@ -170,4 +170,4 @@ for _spec in (
 # Force-control strategies a mating may ask for (STRATEGY.EQ. NAME); AUTO lets
 # the command line or the executor choose. Kept equal to runtime.control's
 # registry by tests/test_vocabulary_control.py.
-STRATEGIES = ("AUTO", "THESIS", "ADMITTANCE")
+STRATEGIES = ("AUTO", "THESIS", "ADMITTANCE", "WRIST")

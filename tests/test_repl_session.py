@@ -193,7 +193,7 @@ def test_completion_is_position_aware(thesis_cell):
     assert "GUARDED" in tail and "FREE_MOVE" not in tail and "FORCETHR.EQ." in tail and "DWELL.EQ." not in tail
     more = words(s, "SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 GUARDED FORCETHR.EQ. 8 ")
     assert "FORCETHR.EQ." not in more and "DEPTH.EQ." in more and "GUARDED" not in more
-    assert words(s, "SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 STRATEGY.EQ. ") == ["AUTO", "THESIS", "ADMITTANCE"]
+    assert words(s, "SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 STRATEGY.EQ. ") == ["AUTO", "THESIS", "ADMITTANCE", "WRIST"]
     assert words(s, "SIMP_PEG_IN_HOLE PEG3 PEG3_SIDE1 FIT BLOCKS_SIDE4 FORCETHR.EQ. ") == []
     # the state moves the offers on
     assert s.submit(PIN).ok
