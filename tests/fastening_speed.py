@@ -8,6 +8,9 @@ before the paced rate; per cycle the controller, IK, FK and the trace cost about
 
 Each verb's task from its position pose with the part held (tests/fastening_util.py: the reduced
 scene of that part, and PEG1 in its hole for PEG_RETAIN), the trace written as `tal run` writes it.
+The cell time is all the simulation ran in that CPU time: the task's and, before it, the 0.3 s the
+arm stands still at its position pose with the part held (the task's time alone over the CPU of
+both undercounted the short PEG_RETAIN by a fifth).
 CPU time (time.process_time) rather than wall time, so that a machine shared with other work does
 not slow the figure; the wall time is printed beside it."""
 from __future__ import annotations
@@ -47,7 +50,7 @@ def timed_case(tmp: Path, case, cycle_s: float):
     sim = SimCell.from_cell(plan_cell, seed=1, objects=parts, holes=[] if host is None else [host[1]])
     c1, w1 = time.process_time(), time.perf_counter()
     run = run_fastening(plan_cell, step, sides, parts, d / "trace.jsonl", seed=1, host=host, cycle_s=cycle_s, sim=sim)
-    return run, c1 - c0, time.process_time() - c1, time.perf_counter() - w1
+    return run, c1 - c0, time.process_time() - c1, time.perf_counter() - w1, sim.time
 
 
 def main(argv=None) -> int:
@@ -58,10 +61,11 @@ def main(argv=None) -> int:
     print(f"control loop {rate:.1f} Hz" + ("" if args.rate else " (the thesis cell's paced rate)"))
     with tempfile.TemporaryDirectory() as tmp:
         for case in CASES:
-            run, build, cpu, wall = timed_case(Path(tmp), case, 1.0 / rate)
+            run, build, cpu, wall, simulated = timed_case(Path(tmp), case, 1.0 / rate)
             r = run.result
-            print(f"{case[0]:20s} {r.robstate:8s} {r.time_s:6.2f} s of cell time in {cpu:6.2f} s CPU "
-                  f"({r.time_s / cpu:4.2f}x real time; wall {wall:.2f} s; the scene's build {build:.2f} s CPU)")
+            print(f"{case[0]:20s} {r.robstate:8s} {simulated:6.2f} s of cell time ({r.time_s:.2f} s the task's) "
+                  f"in {cpu:6.2f} s CPU ({simulated / cpu:4.2f}x real time; wall {wall:.2f} s; "
+                  f"the scene's build {build:.2f} s CPU)")
     return 0
 
 

@@ -334,6 +334,9 @@ class SimCell:
                     if z[i] < limits[2]:
                         # the end is down the bore; is any other part about the mouth?
                         others = part_bodies != bodies[i]
+                        if self.mounts.active:      # a part a fastening model holds has no contacts of its own
+                            quiet = self._coupled_bodies()
+                            others &= np.array([b not in quiet for b in part_bodies.tolist()], bool)
                         if others.any():
                             crel = (centres - hp["o"][k]) @ hp["R"][k]
                             about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
@@ -345,6 +348,11 @@ class SimCell:
                 self.model.geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
                 h.mouth_on = mouth_on
                 hp["mouth_on"][k] = mouth_on
+
+    def _coupled_bodies(self) -> list[int]:
+        """The bodies of the parts a fastening model holds now: their own contacts are off (the model is
+        the contact, contacts/mount.py), so they cannot touch a hole's mouth."""
+        return [self._objects[mt.part].body for mt in self.mounts.active]
 
     def _placed_changed(self) -> None:
         """Keep the table of parts that take part in contacts (not parked) current, and
