@@ -60,11 +60,11 @@ def test_same_seed_same_trials_and_a_forcethr_too_low_is_force_limit(tmp_path, c
     assert strip_wall(a) == strip_wall(b)
     assert a["conditions"]["rate_hz"] < 30 and a["conditions"]["noise_counts"] > 0    # the cell's real conditions
     prog = tmp_path / "low.tal"
-    prog.write_text((EX / "force_fit.tal").read_text().replace("FORCETHR.EQ. 90 N", "FORCETHR.EQ. 20 N")
+    prog.write_text((EX / "force_fit.tal").read_text().replace("FORCETHR.EQ. 35 N", "FORCETHR.EQ. 10 N")
                     .replace('"../cells/thesis.toml"', json.dumps(str(THESIS))))
     low = bench(capsys, prog, 4, "--trials", "2", *IDEAL)
     assert low["result"]["successes"] == 0 and low["result"]["failures"] == {"force_limit": 2}
-    assert low["result"]["p99_peak_force_n"] <= 20 * 1.15
+    assert low["result"]["p99_peak_force_n"] <= 10 * 1.15
 
 
 @pytest.mark.parametrize("flag", [["--strategies", "thesis"], ["--strategy", "admittance"], ["--yaw", "2"],

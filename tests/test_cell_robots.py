@@ -74,11 +74,10 @@ def test_where_each_sensor_may_be_mounted(tmp_path):
     assert err.key == "objects.BLOCKS.location.fixed_in" and "nothing is fixed in {S}" in err.message
 
 
-# The two programs the UR5e cell refuses, and why: its sensor measures 50 N
-# (the dowel's press fit needs more) and its 1σ noise is 3.5 N (a 3 N
-# threshold is below it). Every other program checks.
-_REFUSED = {"force_fit.tal": "is beyond the sensor's force range (50 N)",
-            "weld_sold.tal": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}
+# The programs the UR5e cell refuses, and why: none (force_fit.tal's 90 N was beyond its
+# sensor's 50 N range, weld_sold.tal's 3 N below its 3.5 N precision; the refusal is tested in
+# tests/test_examples_run.py with programs of its own). Every program checks.
+_REFUSED: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("program", sorted((ROOT / "programs").rglob("*.tal")), ids=lambda p: p.name)

@@ -36,7 +36,7 @@ def test_the_thesis_parts_have_the_geometry_their_operations_need():
 
 @pytest.mark.parametrize("old, new, key, words", [
     ("shoulder = 12.0", "shoulder = 25.0", "DOWEL1_SIDE1.shoulder", "reaches the end of DOWEL1"),
-    ("bush_diameter = 12.0", "bush_diameter = 5.0", "BLOCKS_SIDE8.bush_diameter", "more than the hole's diameter"),
+    ("bush_diameter = 8.0", "bush_diameter = 5.0", "BLOCKS_SIDE8.bush_diameter", "more than the hole's diameter"),
     ("poisson = 0.4", "poisson = 0.6", "BLOCKS_SIDE8.poisson", "0.499"),
     ('youngs_modulus = "1 GPa"', 'youngs_modulus = "1 N"', "BLOCKS_SIDE8.youngs_modulus", "unit of force"),
     ("hooks = 3", "hooks = 2.5", "CLIP1_SIDE1.hooks", "whole number"),

@@ -23,12 +23,12 @@ def _scene(add):
     return m, mujoco.MjData(m), handle.bind(m)
 
 
-def test_dowel1_presses_under_force_fit_tal_s_90_n_and_seats():
+def test_dowel1_presses_under_force_fit_tal_s_35_n_and_seats():
     ps = press_from_cell(O["DOWEL1"], S["DOWEL1_SIDE1"], S["BLOCKS_SIDE8"])
     assert ps.interference_mm == pytest.approx(0.012)
-    assert 30.0 < ps.force_n(ps.shoulder_mm) < 90.0 < LIMIT       # Lamé: ~43 N in the PE-HD bush
+    assert 15.0 < ps.force_n(ps.shoulder_mm) < 35.0 < LIMIT       # Lamé: ~22 N in the 8 mm PE-HD bush
     m, d, fit = _scene(lambda spec, b: PressFit.add(spec, b, ps))
-    rec = press(m, d, fit, 90.0, 12.0)                             # programs/examples/force_fit.tal
+    rec = press(m, d, fit, 35.0, 12.0)                             # programs/examples/force_fit.tal
     assert rec.outcome == "ok" and warnings(d) == {}
 
 

@@ -9,10 +9,10 @@ import pytest
 from runtime.sim.contacts.press import PressFit, PressFitSpec, press
 from runtime.sim.contacts.scene import standalone_spec, warnings
 
-# DOWEL1 (steel, 6.012 mm) into BLOCKS_SIDE8's PE-HD bush (6.000 mm bore, 12 mm outside), shoulder at 12 mm.
-DOWEL = PressFitSpec(d_mm=6.0, interference_mm=0.012, hub_outer_mm=12.0, e_pin_mpa=210000.0, nu_pin=0.3,
+# DOWEL1 (steel, 6.012 mm) into BLOCKS_SIDE8's PE-HD bush (6.000 mm bore, 8 mm outside), shoulder at 12 mm.
+DOWEL = PressFitSpec(d_mm=6.0, interference_mm=0.012, hub_outer_mm=8.0, e_pin_mpa=210000.0, nu_pin=0.3,
                      e_hub_mpa=1000.0, nu_hub=0.4, mu=0.2, shoulder_mm=12.0, hole_depth_mm=15.0, chamfer_mm=0.5)
-STOP = 90.0
+STOP = 35.0                  # programs/examples/force_fit.tal
 
 
 def scene(ps=DOWEL):
@@ -30,7 +30,7 @@ def full_press():
 
 def test_lame_pressure_for_equal_materials_is_the_textbook_form():
     steel = dataclasses.replace(DOWEL, e_hub_mpa=210000.0, nu_hub=0.3)
-    d, D, E, delta = 6.0, 12.0, 210000.0, 0.012
+    d, D, E, delta = 6.0, 8.0, 210000.0, 0.012
     assert steel.pressure_mpa == pytest.approx(E * delta / (2 * d) * (1 - (d / D) ** 2), rel=1e-9)
 
 
@@ -52,7 +52,7 @@ def test_the_shoulder_seats_with_a_jump_to_the_stop(full_press):
     assert rec.outcome == "ok" and rec.final.seated
     before = f[z < DOWEL.shoulder_mm - 0.05].max()
     assert before == pytest.approx(DOWEL.force_n(DOWEL.shoulder_mm), rel=0.10)
-    assert f[-1] >= STOP and (f[-1] - before) > 20.0                        # the jump
+    assert f[-1] >= STOP and (f[-1] - before) > 10.0                        # the jump: 22 N to 35 N
     assert z.max() < DOWEL.shoulder_mm + 0.02                                 # the shoulder holds
 
 
@@ -67,8 +67,8 @@ def test_pin_stays_where_the_press_leaves_it(full_press):
 
 
 @pytest.mark.parametrize("change, stop, outcome", [
-    (dict(), 30.0, "force_limit"),                  # FORCETHR below the 43 N the fit needs
-    (dict(e_hub_mpa=2800.0, nu_hub=0.35), STOP, "force_limit"),   # a POM bush: 120 N
+    (dict(), 15.0, "force_limit"),                  # FORCETHR below the 22 N the fit needs
+    (dict(e_hub_mpa=2800.0, nu_hub=0.35), STOP, "force_limit"),   # a POM bush: 61 N
     (dict(tilt_deg=10.0), STOP, "cocked"),
     (dict(hole_depth_mm=10.0), STOP, "bottomed"),
 ])

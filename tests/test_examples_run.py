@@ -1,7 +1,8 @@
 """Every shipped example runs ASMFREE in the simulator on both cells (the thesis's SIR-1 and the
-UR5e), with the cells' real sensors, or is refused before anything moves for a reason the README
-names: FORCE_FIT's 90 N is beyond the UR5e sensor's 50 N range and WELD_SOLD's 3 N below its 3.5 N precision. The refusals and the fastest run are in the default
-suite; the other runs are slow-marked."""
+UR5e), with the cells' real sensors: none is refused (force_fit.tal's 90 N was beyond the UR5e
+sensor's 50 N range and weld_sold.tal's 3 N below its 3.5 N precision; the examples and DOWEL1's
+fit changed, and the refusal itself is tested with programs of its own). The refusals and the
+fastest run are in the default suite; the other runs are slow-marked."""
 import json
 from pathlib import Path
 
@@ -17,8 +18,15 @@ CELLS = {"sir1": None, "ur5e": str(ROOT / "programs" / "cells" / "thesis_ur5e.to
 # refused by the sim backend's preflight, per cell; a verb made executable there leaves this list
 NOT_SIMULATED: dict[str, dict[str, str]] = {}      # none today: the fastening models hang in both cells
 # refused by the check on a cell, with the reason
-REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor's force range (50 N)",
-                             "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
+REFUSED_AT_CHECK: dict[str, dict[str, str]] = {}   # none today; the refusal: test_a_forcethr_the_sensor_cannot_measure_...
+# what the UR5e's sensor cannot measure: programs of their own, refused before anything moves
+UR5E_REFUSED = [
+    ("FORCE_FIT DOWEL1 DOWEL1_SIDE1 FIT BLOCKS_SIDE8 GUARDED FORCETHR.EQ. 90 N DEPTH.EQ. 12 mm",
+     "FORCETHR of 90 N is beyond the sensor's force range (50 N)"),
+    ("CRIP_SHT SHEET1 SHEET1_SIDE1 AGAINST BLOCKS_SIDE3 GUARDED\n"
+     "WELD_SOLD TAB1 TAB1_SIDE2 COPLANAR SHEET1_SIDE3 GUARDED FORCETHR.EQ. 3 N DWELL.EQ. 2 s",
+     "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"),
+]
 # runs that fail today (seed 0, the cells' real sensors), with what was seen; strict: a fix shows
 KNOWN_FAILING = {
     # the UR5e's solid links (runtime/robots/ur5e.toml [[shapes]]): after the flip station the transfer's
@@ -62,6 +70,15 @@ def test_every_example_runs_or_is_refused_before_moving(program, cell, tmp_path,
     else:
         assert code == 0, out + err
         assert "ASMFREE" in out and "MATFAIL" not in out and "OBJFAIL" not in out, out
+
+
+@pytest.mark.parametrize("lines, refusal", UR5E_REFUSED, ids=["beyond_the_range", "below_the_precision"])
+def test_a_forcethr_the_sensor_cannot_measure_is_refused_before_moving(lines, refusal, tmp_path, capsys):
+    prog = tmp_path / "p.tal"
+    prog.write_text(f"CELL {json.dumps(CELLS['ur5e'])}\n{lines}\n")
+    code, out, err = run_cli(["run", str(prog), "--trace", str(tmp_path / "t.jsonl")], capsys)
+    assert code == 2 and refusal in err and "Traceback" not in err, err
+    assert not (tmp_path / "t.jsonl").exists() or "cycle" not in (tmp_path / "t.jsonl").read_text()
 
 
 @pytest.mark.slow

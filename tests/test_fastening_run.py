@@ -27,7 +27,7 @@ def _safe(run):
 # ------------------------------------------------------------------ FORCE_FIT
 
 def test_force_fit_seats_at_its_shoulder_with_lames_slope(tmp_path):
-    run = run_task(tmp_path, FIT + " FORCETHR.EQ. 90 N", ["DOWEL1"])
+    run = run_task(tmp_path, FIT + " FORCETHR.EQ. 35 N", ["DOWEL1"])
     assert run.result.ok, run.result.detail
     cell = load_cell(str(THESIS))
     ps = press_from_cell(cell.objects["DOWEL1"], cell.sides["DOWEL1_SIDE1"], cell.sides["BLOCKS_SIDE8"])
@@ -36,33 +36,33 @@ def test_force_fit_seats_at_its_shoulder_with_lames_slope(tmp_path):
     f = np.array([c["axial_n"] for c in cyc])
     on = (z > ps.chamfer_mm + 1.0) & (z < ps.seat_mm - 1.0)
     slope = np.polyfit(z[on], f[on], 1)[0]
-    # Lamé (Shigley §3-16) by hand: a 6.012 mm steel pin in a 6.000 / 12 mm PE-HD bush, μ 0.2
-    d, D, delta = 6.0, 12.0, 0.012
+    # Lamé (Shigley §3-16) by hand: a 6.012 mm steel pin in a 6.000 / 8 mm PE-HD bush, μ 0.2
+    d, D, delta = 6.0, 8.0, 0.012
     p = delta / (d * (((D**2 + d**2) / (D**2 - d**2) + 0.4) / 1000.0 + (1 - 0.3) / 210000.0))
     assert slope == pytest.approx(0.2 * p * math.pi * d, rel=0.10)        # dF/dL = μ·p·π·d
-    assert 0.2 * p * math.pi * d == pytest.approx(3.64, abs=0.01)
-    # the jump at the shoulder: from the fit's ~42 N to FORCETHR within half a millimetre
+    assert 0.2 * p * math.pi * d == pytest.approx(1.90, abs=0.01)
+    # the jump at the shoulder: from the fit's ~22 N to FORCETHR within half a millimetre
     seated = next(c for c in cyc if c["model"]["seated"])
-    assert seated["axial_n"] < 0.5 * 90 and f[-1] >= 90 and z[-1] - seated["depth_mm"] < 0.8
+    assert seated["axial_n"] < 0.8 * 35 and f[-1] >= 35 and z[-1] - seated["depth_mm"] < 0.8
     assert run.cycles("press_fit")[-1]["model"]["advance_mm"] == pytest.approx(ps.seat_mm, abs=0.02)
 
 
 def test_force_fit_with_forcethr_below_the_fits_force_stops_at_force_limit(tmp_path):
-    run = run_task(tmp_path, FIT + " FORCETHR.EQ. 20 N SPEED.EQ. 10 mm/s", ["DOWEL1"])
+    run = run_task(tmp_path, FIT + " FORCETHR.EQ. 10 N SPEED.EQ. 10 mm/s", ["DOWEL1"])
     r = run.result
     assert (r.robstate, r.failure) == ("MATFAIL", "force_limit"), r.detail
     cell = load_cell(str(THESIS))
     ps = press_from_cell(cell.objects["DOWEL1"], cell.sides["DOWEL1_SIDE1"], cell.sides["BLOCKS_SIDE8"])
     # stopped where the fit's force is FORCETHR, never pushed on through
-    assert r.depth_mm == pytest.approx(ps.chamfer_mm + 20 / ps.slope_n_mm, abs=1.0)
-    assert r.peak_force_n <= 20 * 1.1
+    assert r.depth_mm == pytest.approx(ps.chamfer_mm + 10 / ps.slope_n_mm, abs=1.0)
+    assert r.peak_force_n <= 10 * 1.1
     assert not any(c["model"]["seated"] for c in run.cycles())
     _safe(run)
 
 
 def test_the_checker_warns_of_a_forcethr_below_the_fits_force_and_refuses_one_beyond_the_cell():
     cell = load_cell(str(THESIS))
-    low = compile_text(FIT + " FORCETHR.EQ. 20 N\n", "t.tal", cell=cell)
+    low = compile_text(FIT + " FORCETHR.EQ. 10 N\n", "t.tal", cell=cell)
     assert low.ok and any(d.severity == "warning" and "MATFAIL force_limit" in d.message for d in low.diagnostics)
     # a steel bush: Lamé's force is kilonewtons, beyond the 100 N force_limit
     steel = compile_text(FIT + " FORCETHR.EQ. 90 N\n", "t.tal",
@@ -278,8 +278,8 @@ def test_push_twist_with_the_wrong_angle_ends_early_stop(tmp_path):
 def test_same_seed_same_result(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    a = run_task(tmp_path / "a", FIT + " FORCETHR.EQ. 20 N SPEED.EQ. 10 mm/s", ["DOWEL1"], seed=7).result
-    b = run_task(tmp_path / "b", FIT + " FORCETHR.EQ. 20 N SPEED.EQ. 10 mm/s", ["DOWEL1"], seed=7).result
+    a = run_task(tmp_path / "a", FIT + " FORCETHR.EQ. 10 N SPEED.EQ. 10 mm/s", ["DOWEL1"], seed=7).result
+    b = run_task(tmp_path / "b", FIT + " FORCETHR.EQ. 10 N SPEED.EQ. 10 mm/s", ["DOWEL1"], seed=7).result
     assert (a.depth_mm, a.peak_force_n, a.time_s) == (b.depth_mm, b.peak_force_n, b.time_s)
     assert math.isfinite(a.depth_mm)
 
