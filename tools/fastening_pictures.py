@@ -1,6 +1,6 @@
 """The fastening verbs' signatures, one figure each, from a run in the simulated cell (docs/fastening-*.png).
 
-    python tools/fastening_pictures.py
+    python tools/fastening_pictures.py [VERB ...]      (default: all four)
 
 Each verb's task runs from its position pose with the part held (tests/fastening_util.py: the reduced
 scene of the part, PEG1 in its hole for PEG_RETAIN; seed 1, the cell's real sensor noise), as
@@ -22,7 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from tests.fastening_speed import CASES, run_case  # noqa: E402
+from runtime.cellmodel import load_cell  # noqa: E402
+from runtime.control.loop_rate import cell_loop_rate  # noqa: E402
+from tests.fastening_speed import CASES, timed_case  # noqa: E402
+from tests.fastening_util import THESIS  # noqa: E402
 
 DOCS = ROOT / "docs"
 
@@ -56,11 +59,15 @@ def _draw(name: str, run) -> plt.Figure:
     return fig
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    verbs = set(sys.argv[1:] if argv is None else argv)
+    cycle_s = 1.0 / cell_loop_rate(load_cell(str(THESIS)))["paced_hz"]      # as fastening_speed runs them
     with tempfile.TemporaryDirectory() as tmp:
         for case in CASES:
             name, line = case[0], case[1]
-            run = run_case(Path(tmp), case)
+            if verbs and name.split()[0] not in verbs:
+                continue
+            run = timed_case(Path(tmp), case, cycle_s)[0]
             out = DOCS / f"fastening-{name.split()[0].lower().replace('_', '-')}.png"
             _draw(name, run).savefig(out)
             print(f"{out.relative_to(ROOT)}: {line}  -> {run.result.robstate}")

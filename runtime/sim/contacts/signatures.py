@@ -55,7 +55,7 @@ def force_fit(cell) -> list[str]:
     o, s = cell.objects, cell.sides
     ps = P.press_from_cell(o["DOWEL1"], s["DOWEL1_SIDE1"], s["BLOCKS_SIDE8"])
     m, d, fit = _scene(lambda spec, b: P.PressFit.add(spec, b, ps))
-    rec, speed = _timed(lambda m, d, h: P.press(m, d, h, 90.0, ps.shoulder_mm), m, d, fit)
+    rec, speed = _timed(lambda m, d, h: P.press(m, d, h, 35.0, ps.shoulder_mm), m, d, fit)
     z, f = np.array(rec.depth_mm), np.array(rec.force_n)
     run = (z > ps.chamfer_mm + 1) & (z < ps.shoulder_mm - 1)
     slope = np.polyfit(z[run], f[run], 1)[0]
