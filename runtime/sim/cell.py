@@ -38,6 +38,7 @@ from runtime.geometry import Frame
 from runtime.robots.base import Robot
 from runtime.sim import gripper as gripper_mod
 from runtime.sim import compliance as compliance_mod
+from runtime.sim import contact_filter
 from runtime.sim import hole as hole_mod
 from runtime.sim import settings as S
 from runtime.sim import sim_arm
@@ -113,19 +114,22 @@ class SimCell:
         # probe may be to turn the rings, and how deep its end is down the bore past the chamfer
         self._hole_limits = [(h.geometry.outer + 0.02, -h.geometry.depth - 0.05, -h.geometry.chamfer - 0.5 * MM)
                              for h in self._holes]
-        # _turn_holes' sieve: the usable lateral distance squared and the lowest usable z, widened
-        self._hole_sieve = np.array([(lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9)
-                                     for lat, below, _ in self._hole_limits]).reshape(-1, 2)
         # _turn_holes' sieve: each hole's origin and axis (world, m), the usable lateral distance
         # squared and the lowest usable z (m), both widened by far more than rounding
         self._hole_sieve = [(tuple(h.T[:3, 3].tolist()), tuple(h.T[:3, 2].tolist()),
                              (lat * lat * (1 + 1e-6) + 1e-12, below - 1e-9), cull)
                             for h, (lat, below, _), cull in zip(self._holes, self._hole_limits,
                                                                 self._hole_arrays["cull"].tolist())]
+        # _turn_holes' rows of each hole (origin, rotation, base quaternion: views, as ever) and buffers
+        self._hole_rows = [(self._hole_arrays["o"][k], self._hole_arrays["R"][k], self._hole_arrays["q"][k])
+                           for k in range(len(self._holes))]
+        self._turn_buf = np.zeros(4)
+        self._body_quat, self._geom_contype = self.model.body_quat, self.model.geom_contype
         self._placed_changed()
         self._on_sensor, self._fs6_span, self._dead_load = scene._on_sensor, scene._fs6_span, scene._dead_load
         self._sensor_mass, self._sensor_com, self._T_S = scene._sensor_mass, scene._sensor_com, scene._T_S
         self.data = mujoco.MjData(self.model)
+        contact_filter.install()            # the same contacts, fewer narrowphase calls (contact_filter.py)
         # the force and torque sensors' slots in sensordata (a view: MjData keeps its buffers)
         self._fs6_view = self.data.sensordata[self._fs6_span[0]:self._fs6_span[1]]
         self.gripper = gripper_mod.Gripper.of(self.model, cell)
@@ -226,15 +230,28 @@ class SimCell:
         load, acc, step = self._fs6_view, self._acc, mujoco.mj_step
         due = self.sensor.next_sample_s - 1e-12
         mounts = self.mounts
-        for _ in range(int(n)):
-            if mounts.active:
-                mounts.before_step(m, d)
-            step(m, d)
-            acc += load
-            self._nacc += 1
-            if d.time >= due:
-                self._events()
-                due = self.sensor.next_sample_s - 1e-12
+        if mounts.active:
+            for _ in range(int(n)):
+                if mounts.active:
+                    mounts.before_step(m, d)
+                step(m, d)
+                acc += load
+                self._nacc += 1
+                if d.time >= due:
+                    self._events()
+                    due = self.sensor.next_sample_s - 1e-12
+        else:                   # no fastening model: nothing but _events can engage one
+            nacc = self._nacc
+            for _ in range(int(n)):
+                step(m, d)
+                acc += load
+                nacc += 1
+                if d.time >= due:
+                    self._nacc = nacc
+                    self._events()
+                    nacc = self._nacc
+                    due = self.sensor.next_sample_s - 1e-12
+            self._nacc = nacc
         self.step_count += int(n)
 
     def advance(self, seconds: float) -> None:
@@ -280,11 +297,11 @@ class SimCell:
             return
         d = self.data
         hp = self._hole_arrays
-        bodies, local, part_bodies, radius, radius_l = self._live
+        bodies, local3, part_bodies, radius, radius_l, bodies_l, part_bodies_l = self._live
         pts = None
-        if len(bodies):
+        if bodies_l:
             R = d.xmat[bodies].reshape(-1, 3, 3)
-            pts = d.xpos[bodies] + (R @ local[:, :, None])[:, :, 0]
+            pts = d.xpos[bodies] + (R @ local3)[:, :, 0]
         centres = d.xpos[part_bodies]
         # Which holes to look at: those with their mouth off (it may come back on), and those with a
         # placed part anywhere near (the cull: |centre - origin| < cull + radius, in plain floats, the
@@ -316,9 +333,10 @@ class SimCell:
         for k in todo:
             h = self._holes[k]
             limits = self._hole_limits[k]
+            o_k, R_k, q_k = self._hole_rows[k]
             mouth_on = True
             if pts is not None:
-                rel = (pts - hp["o"][k]) @ hp["R"][k]                      # probes in {H}
+                rel = (pts - o_k) @ R_k                                    # probes in {H}
                 lateral = np.hypot(rel[:, 0], rel[:, 1])
                 lat, z = lateral.tolist(), rel[:, 2].tolist()
                 # the usable ends; of those, the one at or nearest the entrance (not the far end of the same part)
@@ -330,11 +348,11 @@ class SimCell:
                             best, i = score, j
                 if i >= 0:
                     if lat[i] > 1e-9:
-                        self.model.body_quat[h.body] = hole_mod.phase_quat(hp["q"][k], rel[i, :2])
+                        hole_mod.turn_to(self._body_quat[h.body], q_k, rel[i, 0], rel[i, 1], self._turn_buf)
                     if z[i] < limits[2]:
                         # the end is down the bore; is any other part about the mouth?
-                        others = part_bodies != bodies[i]
-                        if others.any():
+                        if any(b != bodies_l[i] for b in part_bodies_l):
+                            others = part_bodies != bodies[i]
                             crel = (centres - hp["o"][k]) @ hp["R"][k]
                             about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
                                 & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) & others
@@ -342,7 +360,7 @@ class SimCell:
                         else:
                             mouth_on = False
             if mouth_on != h.mouth_on:
-                self.model.geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
+                self._geom_contype[h.mouth] = S.GROUP_STATIC if mouth_on else 0
                 h.mouth_on = mouth_on
                 hp["mouth_on"][k] = mouth_on
 
@@ -354,7 +372,9 @@ class SimCell:
         bodies, local = self._probes
         keep = placed[self._probe_part] if len(bodies) else np.zeros(0, bool)
         radius = self._part_radius[placed]
-        self._live = (bodies[keep], local[keep], self._part_bodies[placed], radius, radius.tolist())
+        bodies, part_bodies = bodies[keep], self._part_bodies[placed]
+        self._live = (bodies, local[keep][:, :, None], part_bodies, radius, radius.tolist(),
+                      bodies.tolist(), part_bodies.tolist())
 
     # ------------------------------------------------------------ the arm
     def arm_joints_deg(self) -> np.ndarray:

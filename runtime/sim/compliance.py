@@ -166,6 +166,8 @@ class ComplianceState:
         self._pad_qpos = np.array([self._qpos[j] for j in handles.pad_hinges], int)
         self._pad_k = np.array([model.jnt_stiffness[model.joint(j).id] for j in handles.pad_hinges])
         self._slip_nm = np.array(handles.slip_nm, float)
+        # slip()'s test in plain floats, every sensor period: (qpos address, slip angle) per pad
+        self._pad_limit = list(zip(self._pad_qpos.tolist(), (self._slip_nm / self._pad_k).tolist()))
 
     def zero(self, data, joints=None) -> None:
         """The joints (default: all) at rest, their springs' rest angles too (no slip yet)."""
@@ -177,8 +179,12 @@ class ComplianceState:
     def slip(self, data) -> None:
         """The Coulomb slider behind each pad spring: where the pad's moment
         would exceed the slip moment, the rest angle follows the part."""
-        if not len(self._pad_qpos):
-            return
+        qpos, spring = data.qpos, self._model.qpos_spring
+        for a, limit in self._pad_limit:         # (the same differences as below, one pad at a time)
+            if abs(qpos[a] - spring[a]) > limit:
+                break
+        else:
+            return                               # no pad slips (or no pads)
         q = data.qpos[self._pad_qpos]
         rest = self._model.qpos_spring[self._pad_qpos]
         limit = self._slip_nm / self._pad_k

@@ -152,3 +152,10 @@ def phase_quat(base_quat: np.ndarray, probe_xy_in_hole: np.ndarray) -> np.ndarra
     """World orientation of the rings: {H} turned about its z to face the probe."""
     angle = float(np.arctan2(probe_xy_in_hole[1], probe_xy_in_hole[0]))
     return _mulquat(base_quat, _zquat(angle))
+
+
+def turn_to(out: np.ndarray, base_quat: np.ndarray, x, y, buf: np.ndarray) -> None:
+    """phase_quat(base_quat, (x, y)) written into `out` (a row of body_quat), with `buf` (4) for
+    the turn: the same arithmetic without the arrays (it runs at every sensor period)."""
+    mujoco.mju_axisAngle2Quat(buf, _Z, float(np.arctan2(y, x)))
+    mujoco.mju_mulQuat(out, base_quat, buf)
