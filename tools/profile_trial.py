@@ -9,7 +9,9 @@ mj_step/mj_forward, the hole rings' turning (SimCell._turn_holes) and the FS6 mo
 (FS6.sample); the rest is Python: the step loop and the sensor's accumulation, the
 mating I/O, IK/FK and the strategy. The two runs must give the same trial (checked).
 CPU time (process_time), so other jobs on the machine do not count, though they slow
-the caches; the timers add a little to each call.
+the caches. A timer costs a microsecond or two a call (two process_time calls), a few per
+cent of an mj_step: what a timed no-op costs, inside its timer and outside it, is taken
+off each part and off the rest, and the shares are of what remains.
 """
 from __future__ import annotations
 
@@ -51,6 +53,7 @@ def main(argv=None) -> int:
     plain_s = time.process_time() - t0
 
     spent: collections.Counter = collections.Counter()
+    calls: collections.Counter = collections.Counter()
 
     def timed(fn, what):
         def wrapper(*args, **kw):
@@ -59,7 +62,21 @@ def main(argv=None) -> int:
                 return fn(*args, **kw)
             finally:
                 spent[what] += time.process_time() - t
+                calls[what] += 1
         return wrapper
+
+    def bare():
+        return None
+    wrapped, n = timed(bare, "noop"), 20000
+    t0 = time.process_time()
+    for _ in range(n):
+        bare()
+    t1 = time.process_time()
+    for _ in range(n):
+        wrapped()
+    t2 = time.process_time()
+    inside = spent.pop("noop") / calls.pop("noop")         # what a timer adds inside its own part
+    outside = max(0.0, ((t2 - t1) - (t1 - t0)) / n - inside)   # and outside it (to the rest)
     real = simcell.mujoco
     simcell.mujoco = types.SimpleNamespace(**{k: getattr(real, k) for k in dir(real) if not k.startswith("__")})
     simcell.mujoco.mj_step = timed(mujoco.mj_step, "physics (mj_step, mj_forward)")
@@ -80,9 +97,15 @@ def main(argv=None) -> int:
     print(f"{a.strategy}, {a.scene} scene: {o.failure or 'inserted'}, {o.time_s:.1f} s simulated; "
           f"{plain_s:.2f} CPU s plain ({o.time_s / plain_s:.1f}x real time per CPU second); "
           f"load {load} on {os.cpu_count()} cores")
-    spent["the rest (step loop, mating I/O, IK/FK, strategy: Python)"] = total - sum(spent.values())
+    rest = total - sum(spent.values()) - sum(calls.values()) * outside
+    for what in list(spent):
+        spent[what] = max(0.0, spent[what] - calls[what] * inside)
+    spent["the rest (step loop, mating I/O, IK/FK, strategy: Python)"] = max(0.0, rest)
+    net = sum(spent.values())
+    print(f"  (timed run {total:.2f} CPU s, {net:.2f} without its {sum(calls.values())} timers' "
+          f"{1e6 * inside:.2f} + {1e6 * outside:.2f} us each)")
     for what, s in spent.most_common():
-        print(f"  {what:<58} {s:6.2f} CPU s {100 * s / total:5.1f} %")
+        print(f"  {what:<58} {s:6.2f} CPU s {100 * s / net:5.1f} %")
     return 0
 
 

@@ -302,7 +302,7 @@ class SimCell:
         if bodies_l:
             R = d.xmat[bodies].reshape(-1, 3, 3)
             pts = d.xpos[bodies] + (R @ local3)[:, :, 0]
-        centres = d.xpos[part_bodies]
+        centres = None                      # the placed parts' centres, taken when a test needs them
         # Which holes to look at: those with their mouth off (it may come back on), and those with a
         # placed part anywhere near (the cull: |centre - origin| < cull + radius, in plain floats, the
         # same sums as np.linalg.norm's) and a probe that may be usable. A hole with its mouth on and
@@ -310,14 +310,17 @@ class SimCell:
         # the sieve has a margin far beyond rounding.
         mouth = hp["mouth_on"]
         todo = []
-        cs = centres.tolist()
-        probes = pts.tolist() if pts is not None else ()
+        cs: list | None = None
+        probes: list = []
         for k, ((ox, oy, oz), (ax, ay, az), (lat2, below), cull) in enumerate(self._hole_sieve):
             if not mouth[k]:
                 todo.append(k)
                 continue
-            if not probes:
+            if pts is None:
                 continue
+            if cs is None:
+                centres = d.xpos[part_bodies]
+                cs, probes = centres.tolist(), pts.tolist()
             for (cx, cy, cz), r in zip(cs, radius_l):
                 dx, dy, dz = cx - ox, cy - oy, cz - oz
                 if math.sqrt(dx * dx + dy * dy + dz * dz) < cull + r:
@@ -353,6 +356,7 @@ class SimCell:
                         # the end is down the bore; is any other part about the mouth?
                         if any(b != bodies_l[i] for b in part_bodies_l):
                             others = part_bodies != bodies[i]
+                            centres = d.xpos[part_bodies] if centres is None else centres
                             crel = (centres - hp["o"][k]) @ hp["R"][k]
                             about = (np.hypot(crel[:, 0], crel[:, 1]) < h.geometry.outer + radius) \
                                 & (crel[:, 2] > -h.geometry.depth - radius) & (crel[:, 2] < radius) & others

@@ -40,6 +40,7 @@ class FS6:
         if not lo <= rate_hz <= hi:
             raise ValueError(f"the {self.NAME}'s data rate is {lo:g}..{hi:g} Hz, not {rate_hz:g}")
         self.range = np.array([force_range_n] * 3 + [torque_range_nm] * 3, float)
+        self._low = -self.range          # sample()'s lower clip, every sensor period
         self.resolution = np.array([force_resolution_n] * 3 + [torque_resolution_nm] * 3, float)
         self.rate_hz = float(rate_hz)
         self.period_s = 1.0 / self.rate_hz
@@ -64,7 +65,7 @@ class FS6:
             load = load + self._noise()
         rng = self.range
         self._over = bool((np.abs(load) > rng).any())
-        self._raw = np.minimum(np.maximum(load, -rng), rng)       # np.clip's arithmetic, without its wrapper
+        self._raw = np.minimum(np.maximum(load, self._low), rng)   # np.clip's arithmetic, without its wrapper
         self.sample_time_s = time_s
         # The next reading is one period after this one was due, so the rate holds on average.
         while self.next_sample_s <= time_s + 1e-12:
