@@ -9,8 +9,8 @@ import pytest
 from runtime.sim import contact_filter
 
 if not contact_filter.install():
-    pytest.skip("no C compiler or MuJoCo headers here: the filter is not built (MuJoCo's own runs)",
-                allow_module_level=True)
+    pytest.skip("the filter is not in (TAL_CONTACT_FILTER=0, or no C compiler or MuJoCo headers here): "
+                "MuJoCo's own filter runs", allow_module_level=True)
 
 FILTER = contact_filter._state["fn"]
 

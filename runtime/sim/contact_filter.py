@@ -14,9 +14,11 @@ contacts, their order and every bit of the simulation as they were: only the tim
 changes. tools/trial_identity.py checks it.
 
 The filter is compiled once (the C compiler `cc`, MuJoCo's headers from its Python
-package) into the temporary directory, keyed by its source and MuJoCo's version. Without
-a compiler, or with TAL_CONTACT_FILTER=0, MuJoCo runs its own filter: the same results,
-slower. The callback is process-wide: it serves every model in the process alike.
+package) into the user's cache ($XDG_CACHE_HOME/tal, else ~/.cache/tal; a private
+temporary directory when that cannot be written), keyed by its source and MuJoCo's
+version. Without a compiler, or with TAL_CONTACT_FILTER=0, MuJoCo runs its own filter:
+the same results, slower. The callback is process-wide: it serves every model in the
+process alike.
 """
 from __future__ import annotations
 
@@ -120,7 +122,12 @@ def _build() -> str | None:
     if not cc or not os.path.isfile(os.path.join(include, "mujoco", "mujoco.h")):
         return None
     key = hashlib.sha256((SOURCE + mujoco.__version__ + include).encode()).hexdigest()[:16]
-    out = os.path.join(tempfile.gettempdir(), f"tal_contact_filter_{key}.so")
+    cache = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "tal")
+    try:
+        os.makedirs(cache, mode=0o700, exist_ok=True)
+    except OSError:
+        cache = tempfile.mkdtemp(prefix="tal_filter_")        # private (0700), this process's
+    out = os.path.join(cache, f"contact_filter_{key}.so")
     if os.path.isfile(out):
         return out
     with tempfile.TemporaryDirectory() as tmp:
@@ -134,8 +141,11 @@ def _build() -> str | None:
         except (OSError, subprocess.SubprocessError):
             return None
         part = f"{out}.{os.getpid()}"
-        shutil.copyfile(so, part)
-        os.replace(part, out)            # atomic: parallel workers may build it at once
+        try:
+            shutil.copyfile(so, part)
+            os.replace(part, out)        # atomic: parallel workers may build it at once
+        except OSError:
+            return None
     return out
 
 
