@@ -6,12 +6,12 @@ facets the peg leans on touch it: in the reduced bench scene that was a third of
 This filter (MuJoCo's mjcb_contactfilter, in C) first applies MuJoCo's own contype /
 conaffinity test, then a separating-plane test: a box and a cylinder, capsule, sphere or
 box are apart when the other shape lies wholly beyond one of the box's face planes, the
-box grown by the pair's margin plus 1 µm; for a cylinder or capsule only the part of it
+box grown by the pair's margin plus a thousand times the collider's tolerance (1 µm at
+settings.CCD_TOLERANCE_M; at least 1 µm); for a cylinder or capsule only the part of it
 within the box's other two slabs (grown the same) counts. Such a pair would give MuJoCo
-no contact (a contact needs a distance below the margin; the collider's tolerance,
-settings.CCD_TOLERANCE_M, is a thousandth of the 1 µm), so skipping it leaves the
-contacts, their order and every bit of the simulation as they were: only the time
-changes. tools/trial_identity.py checks it.
+no contact (a contact needs a distance below the margin, and the collider errs by its
+tolerance), so skipping it leaves the contacts, their order and every bit of the
+simulation as they were: only the time changes. tools/trial_identity.py checks it.
 
 The filter is compiled once (the C compiler `cc`, MuJoCo's headers from its Python
 package) into the user's cache ($XDG_CACHE_HOME/tal, else ~/.cache/tal; a private
@@ -104,7 +104,8 @@ int tal_contact_filter(const mjModel* m, mjData* d, int g1, int g2) {
     return 1;
   }
   if (mjENABLED(mjENBL_OVERRIDE)) return 0;
-  mjtNum gap = fmax(m->geom_margin[g1], m->geom_margin[g2]) + 1e-6;
+  /* a clearance a thousand times the collider's tolerance (1 um at the cell's 1e-9 m) */
+  mjtNum gap = fmax(m->geom_margin[g1], m->geom_margin[g2]) + fmax(1e-6, 1000.0 * m->opt.ccd_tolerance);
   if (m->geom_type[g1] == mjGEOM_BOX && apart(m, d, g1, g2, gap)) return 1;
   if (m->geom_type[g2] == mjGEOM_BOX && apart(m, d, g2, g1, gap)) return 1;
   return 0;
