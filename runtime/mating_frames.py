@@ -114,7 +114,7 @@ class MatingFrames:
         want = self.T_H_B @ tip_in_hole                 # {P} in {B}
         if rm is None:
             try:
-                return self._robot().nearest(want @ self._W_P, self._present_joints()).joints_deg
+                return self._robot().move_joints(want @ self._W_P, self._present_joints()).joints_deg
             except Unreachable:
                 return self._present_joints()
         r_d = want[:3, :3] @ self._W_P[:3, :3]           # wanted {W} rotation, maybe tilted sideways

@@ -50,7 +50,7 @@ def joints_to(robot, pose: np.ndarray, q: np.ndarray | None) -> np.ndarray | Non
     if q is None:
         return None
     try:
-        return np.asarray(robot.nearest(pose, q).joints_deg, float)
+        return np.asarray(robot.move_joints(pose, q).joints_deg, float)
     except Unreachable:
         return None
 

@@ -48,7 +48,7 @@ def reach_diagnostics(cell: CellModel, plan: P.Plan, spans: dict | None = None) 
     for line, why, pose in poses_of(plan):
         if pose not in verdict:
             try:
-                verdict[pose] = robot.nearest(P.pose_matrix(pose), current).joints_deg
+                verdict[pose] = robot.move_joints(P.pose_matrix(pose), current).joints_deg
             except Unreachable as exc:
                 verdict[pose] = exc
         found = verdict[pose]

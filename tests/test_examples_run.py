@@ -21,10 +21,6 @@ REFUSED_AT_CHECK = {"ur5e": {"force_fit": "FORCETHR of 90 N is beyond the sensor
                              "weld_sold": "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"}}
 # runs that fail today (seed 0, the cells' real sensors), with what was seen; strict: a fix shows
 KNOWN_FAILING = {
-    # the UR5e's solid links (runtime/robots/ur5e.toml [[shapes]]): after the flip station the transfer's
-    # nearest solution is the other shoulder branch (θ1 −166.5°, θ2 −199.7°) and the elbow comes down
-    # on LOCPIN1; tal check's link sweep does not follow the station's joints (tal/link_sweep.py)
-    ("flip_over", "ur5e"): "MATFAIL collision: the elbow touched LOCPIN1 during free motion",
     # PEG1 into BLOCKS_SIDE5 (line 8) jams at 2.75 mm (|Fxy| 15.3 N); the same trace with the links
     # visual only, so not the shapes; the pull-out then reached 48.2 N (a traceback before 33451b6)
     ("demo", "ur5e"): "MATFAIL jam at line 8 (PEG1 into BLOCKS_SIDE5)",

@@ -118,6 +118,65 @@ def test_nearest_goes_to_another_branch_when_it_is_nearer():
     assert np.allclose(R.nearest(target, flipped + 1.0).joints_deg, flipped, atol=1e-6)
 
 
+def test_the_configuration_is_the_closed_forms_shoulder_and_elbow_branch():
+    # the shoulder from the joints alone against the branch the closed form's θ1 = ψ ± φ + 90° puts it on
+    rng = np.random.default_rng(11)
+    for q in random_joints(rng, 300):
+        if not away_from_singularities(q):
+            continue
+        t = R.forward(q)
+        p5 = t[:3, 3] - D6 * t[:3, 2]
+        side = (math.radians(q[0]) - math.atan2(p5[1], p5[0]) - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+        assert R.configuration(q) == (1 if side > 0 else -1, 1 if math.sin(math.radians(q[2])) > 0 else -1)
+    assert R.configuration(R.home_joints_deg) == (1, 1)
+    assert R.configuration([0.0, -90.0, 0.0, -90.0, -90.0, 0.0])[1] == 0        # stretched: both elbows
+
+
+# After flip_over.tal's regrasp at the UR5e cell's flip station, the transfer to BLOCKS_SIDE1
+# (flange poses of the run's trace): the nearest solution is the other shoulder branch, half the
+# arm swung over the base, because the wrist 3 has half a turn to go on the arm's own branch.
+FLIP_LIFT = np.array([-110.7, -90.5, 104.8, -104.3, -90.0, -109.2])
+TRANSFER = (-445.0, 30.0, 291.0, 180.0, 0.0, 0.0)
+
+
+def test_a_move_keeps_the_shoulder_and_elbow_where_the_nearest_solution_leaves_them():
+    from runtime.plan import pose_matrix
+    target = pose_matrix(TRANSFER)
+    jumped = R.nearest(target, FLIP_LIFT).joints_deg
+    assert R.configuration(jumped)[0] == -R.configuration(FLIP_LIFT)[0]
+    kept = R.move_joints(target, FLIP_LIFT).joints_deg
+    assert R.configuration(kept) == R.configuration(FLIP_LIFT) == (1, 1)
+    mm, deg = pose_error(target, R.forward(kept))
+    assert mm < 1e-6 and deg < 1e-6
+    # the wrist branch is free: the nearest of the two on the arm's branches
+    same_arm = [q for q in R.inverse(target).all if R.configuration(q) == (1, 1)]
+    assert np.allclose(kept, min(same_arm, key=lambda q: float(np.sum((q - FLIP_LIFT) ** 2))), atol=1e-9)
+    # where the nearest solution is on the arm's branches, the move is the nearest solution
+    rng = np.random.default_rng(3)
+    for q in random_joints(rng, 100):
+        if away_from_singularities(q):
+            near = R.nearest(R.forward(q), q + 2.0).joints_deg
+            assert np.allclose(R.move_joints(R.forward(q), q + 2.0).joints_deg, near, atol=1e-9)
+
+
+def test_a_pose_only_the_other_shoulder_reaches_is_refused_with_the_branch_it_needs():
+    rng = np.random.default_rng(4)
+    for q in random_joints(rng, 2000):
+        if not away_from_singularities(q):
+            continue
+        target = R.forward(q)
+        if {R.configuration(s)[0] for s in R.inverse(target).all} == {R.configuration(q)[0]}:
+            break
+    else:
+        pytest.fail("no pose reached by one shoulder branch only")
+    # any joints on the other shoulder branch
+    other = next(p for p in random_joints(rng, 100)
+                 if away_from_singularities(p) and R.configuration(p)[0] != R.configuration(q)[0])
+    with pytest.raises(Unreachable, match="needs the other shoulder branch .*keeps its shoulder and elbow"):
+        R.move_joints(target, other)
+    assert np.allclose(R.forward(R.nearest(target, other).joints_deg), target, atol=1e-6)
+
+
 @pytest.mark.parametrize("t5", [0.0, 180.0])
 def test_wrist_singularity_one_solution_per_branch_and_a_warning(t5):
     q = np.array([20.0, -60.0, 80.0, -110.0, t5, 40.0])

@@ -219,6 +219,11 @@ class Robot(Protocol):
         """The solution nearest the current joints; raises Unreachable if there is none."""
         ...
 
+    def move_joints(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Solution:
+        """Where a move to `pose` from the current joints ends (the executor's and the checks'
+        rule: nearest(), or a robot's own, e.g. the UR5e keeps its arm configuration)."""
+        ...
+
     def closest_reachable(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Approach:
         """The pose nearest `pose` the arm can take from near the current joints."""
         ...
@@ -294,6 +299,9 @@ class RobotBase:
         found = self.inverse(pose)
         best = min(found.all, key=lambda q: joint_distance(q, current))
         return Solution(best, found.warnings)
+
+    def move_joints(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Solution:
+        return self.nearest(pose, current_joints_deg)
 
     def closest_reachable(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Approach:
         target = finite_pose(pose)

@@ -189,8 +189,47 @@ class Ur5e(RobotBase):
 
     def nearest(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Solution:
         current = finite_vector(current_joints_deg, 6, "current joints")
+        return self._nearest_of(pose, current, None)
+
+    def move_joints(self, pose: npt.ArrayLike, current_joints_deg: npt.ArrayLike) -> Solution:
+        """Where a move to `pose` ends: the nearest solution on the arm's present shoulder and
+        elbow branches (the wrist branch free), as an industrial controller keeps a move's arm
+        configuration (Stäubli's `config` with ssame/esame, ABB's ConfJ): the plain nearest
+        solution can be the other shoulder when the wrist 3 has half a turn to go, and the
+        joint-interpolated sweep to it swings the whole arm over the base (flip_over.tal: the
+        elbow came down on LOCPIN1). A pose the present configuration cannot take raises
+        Unreachable naming the branch it would need; the arm never changes branch on its own."""
+        current = finite_vector(current_joints_deg, 6, "current joints")
+        keep = self.configuration(current)
+        try:
+            return self._nearest_of(pose, current, keep)
+        except Unreachable:
+            other = self._nearest_of(pose, current, None)        # raises when no branch reaches it
+            raise Unreachable(f"the pose needs {self._branch_words(self.configuration(other.joints_deg), keep)} "
+                              f"(the nearest solution is {_joints_text(other.joints_deg)}); the {self.name} "
+                              "keeps its shoulder and elbow branches in a move: plan a via pose the "
+                              "present branches reach, or start from the other branch") from None
+
+    def configuration(self, joints_deg: npt.ArrayLike) -> tuple[int, int]:
+        """(shoulder, elbow) branch of these joints, each +1 or −1, 0 where the two are one
+        (a singularity). Shoulder +1: θ1 = ψ + φ + 90° of the closed form (home's branch): the
+        wrist centre behind frame 1's x axis, x1·p5 = a2 c2 + a3 c23 + d5 s234 < 0; elbow: the
+        sign of θ3 (home: +)."""
+        t2, t3, t4 = (math.radians(float(v)) for v in np.asarray(joints_deg, float)[1:4])
+        x = self._a2 * math.cos(t2) + self._a3 * math.cos(t2 + t3) + self._d5 * math.sin(t2 + t3 + t4)
+        s3 = math.sin(t3)
+        return (0 if abs(x) < _SINGULAR_MM else (1 if x < 0 else -1),
+                0 if abs(s3) < _SINGULAR_ELBOW_SIN else (1 if s3 > 0 else -1))
+
+    @staticmethod
+    def _branch_words(need: tuple[int, int], have: tuple[int, int]) -> str:
+        words = [what for what, n, h in zip(("the other shoulder branch", "the other elbow branch"), need, have)
+                 if n and h and n != h]
+        return " and ".join(words) or "another branch"
+
+    def _nearest_of(self, pose: npt.ArrayLike, current: FloatArray, keep: tuple[int, int] | None) -> Solution:
         branches, warnings = self._branches(finite_pose(pose), wrist_hint_rad=math.radians(current[5]),
-                                            as_lists=True)
+                                            as_lists=True, keep=keep)
         # The distance is a sum over joints and the limits are per joint, so
         # each joint's alias is chosen on its own. The inner loop of every
         # Cartesian move (500 times a simulated second on the UR5e): plain
@@ -231,12 +270,13 @@ class Ur5e(RobotBase):
         raise_violations(self.joint_violations(branches[0]))
         raise Unreachable("no solution is within the joint limits")
 
-    def _branches(self, t: FloatArray, wrist_hint_rad: float,
-                  as_lists: bool = False) -> tuple[list, tuple[str, ...]]:
+    def _branches(self, t: FloatArray, wrist_hint_rad: float, as_lists: bool = False,
+                  keep: tuple[int, int] | None = None) -> tuple[list, tuple[str, ...]]:
         """The up to eight closed-form solutions (degrees, each in (−180°, 180°]),
         merged where a singularity makes two the same, and the warnings: arrays, or
-        tuples of floats with `as_lists`. Plain floats: this is the inner loop of
-        every Cartesian move."""
+        tuples of floats with `as_lists`; with `keep` (configuration()), only those on
+        its shoulder and elbow branches (a merged one is on both). Plain floats: this
+        is the inner loop of every Cartesian move."""
         d1, d4, d5, d6, a2, a3 = self._d1, self._d4, self._d5, self._d6, self._a2, self._a3
         (nx, ox, ax, px), (ny, oy, ay, py), (nz, oz, az, pz) = t[:3].tolist()
         wx, wy, wz = px - d6 * ax, py - d6 * ay, pz - d6 * az          # wrist centre p5
@@ -254,6 +294,8 @@ class Ur5e(RobotBase):
         else:
             phi = math.atan2(side, d4)
             shoulders = [psi + phi + math.pi / 2.0, psi - phi + math.pi / 2.0]
+            if keep is not None and keep[0]:
+                shoulders = [shoulders[0 if keep[0] > 0 else 1]]
         longest, shortest = abs(a2) + abs(a3), abs(abs(a2) - abs(a3))
 
         out: list[tuple[float, ...]] = []
@@ -294,6 +336,8 @@ class Ur5e(RobotBase):
                 s3_abs = math.sqrt(max(0.0, (longest - rho) * (longest + rho)
                                        * (rho - shortest) * (rho + shortest))) / (2.0 * abs(a2 * a3))
                 elbows = (s3_abs,) if s3_abs < _SINGULAR_ELBOW_SIN else (s3_abs, -s3_abs)
+                if len(elbows) == 2 and keep is not None and keep[1]:
+                    elbows = (keep[1] * s3_abs,)
                 if len(elbows) == 1 and not any(w.startswith("elbow") for w in warnings):
                     warnings.append("elbow singularity: the arm is stretched (θ3 = 0); "
                                     "elbow up and down are one")
@@ -323,6 +367,10 @@ class Ur5e(RobotBase):
                 return []
             choices.append(vals)
         return list(np.array(list(itertools.product(*choices))))
+
+
+def _joints_text(q: FloatArray) -> str:
+    return "(" + ", ".join(f"{v:.1f}" for v in q) + ")°"
 
 
 def _shape(r: dict[str, Any], src: str) -> LinkShape:

@@ -1,9 +1,10 @@
 """The MuJoCo cell behind the executor's CellBackend interface (runtime/cell.py).
 
 Poses come as the flange's full pose in {B}; the cell's robot gives the joints
-(its solution nearest the present targets). Joint targets are always checked
-against the robot's limits before they are sent: an unreachable pose stops
-the motion (SafetyStop) instead of being clipped silently.
+(Robot.move_joints: its solution nearest the present targets, on the UR5e in the
+arm's present configuration). Joint targets are always checked against the
+robot's limits before they are sent: an unreachable pose stops the motion
+(SafetyStop) instead of being clipped silently.
 """
 from __future__ import annotations
 
@@ -126,7 +127,7 @@ class SimBackend(Backend):
 
     def _joints(self, pose) -> np.ndarray:
         try:
-            return self.robot.nearest(pose, self.sim.joint_targets_deg()).joints_deg
+            return self.robot.move_joints(pose, self.sim.joint_targets_deg()).joints_deg
         except Unreachable as exc:
             raise SafetyStop("joint_limit", f"target {P.format_pose(pose)} not sent: {exc}") from None
 
