@@ -66,27 +66,20 @@ def _flange(model, T_G: np.ndarray) -> np.ndarray:
     return T_G @ G.inverse(model.tool.matrix())
 
 
-def flip_over(ex, prim) -> tuple[str, str] | None:
-    """Run the FLIP on the executor's cell; (failure kind, detail) when the flip failed."""
-    model, cell = ex.model, ex.cell
-    obj = model.objects[prim.obj]
+def station_moves(model, obj_name: str, T_G_now: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """Steps 1-3 and 5 as (why, gripper pose {G} in {B}), the hand's orientation `T_G_now` when the
+    flip starts (it points down after the plan's lift): the part is let go after the third."""
+    obj = model.objects[obj_name]
     st_obj, face = station(model)
     T_face = model.object_in_base(st_obj.name) @ face.pose.matrix()
     top = T_face[:3, 3]
     radial = top[:2] / np.linalg.norm(top[:2])
     r, half = obj.diameter_mm / 2, obj.length_mm / 2
     g = obj.grasp.matrix()
-    speed, limit = model.defaults.speed_mm_s, ex.limits.force_n
-    T_down = np.asarray(_hand_down(ex), float)
-
-    def go(T_G, why):
-        T = _flange(model, T_G)
-        ex._event("move", why=why, target=P.pose_of(T))
-        cell.move_flange(T, speed, limit)
-
+    T_down = np.asarray(T_G_now, float)
     # 1. over the ledge, hand down (the held part's centre over the tipping line)
     centre_up = top + np.array([0, 0, CLEAR_MM + r + half])
-    go(_grip_at(T_down, centre_up, g), "flip_over")
+    out = [("flip_over", _grip_at(T_down, centre_up, g))]
     # 2-3. the hand out along the radius, TIP_DEG up; the jaws horizontal, across the radius
     a = np.array([radial[0] * math.cos(math.radians(TIP_DEG)), radial[1] * math.cos(math.radians(TIP_DEG)),
                   math.sin(math.radians(TIP_DEG))])
@@ -97,41 +90,79 @@ def flip_over(ex, prim) -> tuple[str, str] | None:
     rim_out = R_obj @ _rim_offset(obj, R_obj)          # from the centre to the lowest rim point
     centre = top - np.array([rim_out[0], rim_out[1], 0.0]) + np.array([0, 0, low])
     for lift, why in ((CLEAR_MM, "flip_turn"), (DROP_MM, "flip_stand")):
-        T_obj = G.transform(tuple(centre + [0, 0, lift]), R_obj)
-        go(T_obj @ g, why)
+        out.append((why, G.transform(tuple(centre + [0, 0, lift]), R_obj) @ g))
+    # 5. (after the release) up and out of its way, hand down
+    T_obj = G.transform(tuple(centre + [0, 0, DROP_MM + CLEAR_MM]), R_obj)
+    out.append(("flip_back_off", T_obj @ g @ G.translate(0, 0, -CLEAR_MM)))
+    out.append(("flip_over", _grip_at(T_down, centre_up + [0, 0, CLEAR_MM], g)))
+    return out
+
+
+def regrasp_moves(model, obj_name: str, T_G_now: np.ndarray, seen: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """Step 7 as (why, {G} in {B}): approach, grasp and lift of the part seen at `seen` (its pose in
+    {B}), from the other side: {G} = T_obj · FLIP · grasp, the jaws' yaw as the hand's `T_G_now`
+    (the part is round: any turn about its axis is the same grasp). The lift takes it above anything
+    standing in the cell: the plan's transfer starts from there, and a joint-interpolated sweep from
+    the station's low pose cut through LOCPIN1 standing in the block."""
+    obj = model.objects[obj_name]
+    g2 = G.FLIP @ obj.grasp.matrix()
+    R_obj2 = np.asarray(T_G_now, float)[:3, :3] @ g2[:3, :3].T
+    T = G.transform(tuple(np.asarray(seen, float)[:3, 3]), R_obj2) @ g2
+    up = max(obj.height_mm, model.defaults.approach_mm)
+    lift = _safe_lift_mm(model, float(seen[2, 3]) - obj.height_mm / 2)
+    return [("flip_approach", T @ G.translate(0, 0, -up)), ("flip_grasp", T),
+            ("flip_lift", T @ G.translate(0, 0, -lift))]
+
+
+def nominal_turned(model, obj_name: str) -> np.ndarray:
+    """Where the part lies after a flip as planned (the checks' stand-in for the vision's look):
+    turned over, its centre on the ledge's tipping line."""
+    st_obj, face = station(model)
+    top = (model.object_in_base(st_obj.name) @ face.pose.matrix())[:3, 3]
+    return G.translate(*(top + [0.0, 0.0, model.objects[obj_name].length_mm / 2])) @ G.FLIP
+
+
+def flip_over(ex, prim) -> tuple[str, str] | None:
+    """Run the FLIP on the executor's cell; (failure kind, detail) when the flip failed."""
+    model, cell = ex.model, ex.cell
+    obj = model.objects[prim.obj]
+    st_obj, _ = station(model)
+    speed, limit = model.defaults.speed_mm_s, ex.limits.force_n
+    T_down = np.asarray(_hand_down(ex), float)
+
+    def go(step):
+        why, T_G = step
+        T = _flange(model, T_G)
+        ex._event("move", why=why, target=P.pose_of(T))
+        cell.move_flange(T, speed, limit)
+
+    moves = station_moves(model, prim.obj, T_down)
+    for step in moves[:3]:                             # 1-3: over, turned out, the rim on the line
+        go(step)
     # 4. let go: it falls over
     cell.release()
     ex._held = None
     ex._event("release", obj=prim.obj, why="flip")
     cell.dwell(FALL_S)
-    # 5. up and out of its way, hand down
-    T_obj = G.transform(tuple(centre + [0, 0, DROP_MM + CLEAR_MM]), R_obj)
-    go(T_obj @ g @ G.translate(0, 0, -CLEAR_MM), "flip_back_off")
-    go(_grip_at(T_down, centre_up + [0, 0, CLEAR_MM], g), "flip_over")
+    for step in moves[3:]:                             # 5. up and out of its way, hand down
+        go(step)
     # 6. look
     seen = np.asarray(cell.locate(prim.obj), float)
     ex._event("locate", obj=prim.obj, pose=[round(float(v), 3) for v in seen[:3, 3]])
     failed = flip_failed(obj, seen, model.object_in_base(st_obj.name), st_obj)
     if failed:
         return failed
-    # 7. regrasp from the other side: {G} = T_obj · FLIP · grasp, the jaws' yaw as the hand's now
-    # (the part is round: any turn about its axis is the same grasp)
-    g2 = G.FLIP @ g
-    R_G2 = T_down[:3, :3]
-    R_obj2 = R_G2 @ g2[:3, :3].T
-    T_obj2 = G.transform(tuple(seen[:3, 3]), R_obj2)
-    up = max(obj.height_mm, model.defaults.approach_mm)
-    go(T_obj2 @ g2 @ G.translate(0, 0, -up), "flip_approach")
-    go(T_obj2 @ g2, "flip_grasp")
+    # 7. regrasp from the other side, and lift
+    approach, grasp, lift = regrasp_moves(model, prim.obj, T_down, seen)
+    go(approach)
+    go(grasp)
     if not cell.grasp(prim.obj):
         ex._closed_empty = True
         return "regrasp", f"the gripper closed without {prim.obj} at the flip station"
     ex._held = (prim.obj, len(ex._route), False)
     ex._event("grasp", obj=prim.obj, why="flip")
     cell.reset_bias()
-    # lift it above anything standing in the cell: the plan's transfer starts from here, and a
-    # joint-interpolated sweep from the station's low pose cut through LOCPIN1 standing in the block
-    go(T_obj2 @ g2 @ G.translate(0, 0, -_safe_lift_mm(model, seen[2, 3] - obj.height_mm / 2)), "flip_lift")
+    go(lift)
     return None
 
 

@@ -2,8 +2,10 @@
 
 path_checks.py checks the hand along the straight line between planned poses. The links
 move as the joints do: the executor turns every joint from where it is to the pose's
-nearest solution (Robot.nearest, the sim backend's _joints) at once, so the path is the
-straight line in joint space. Here, for a robot whose data give its links' solids
+solution by the robot's move rule (Robot.move_joints, the sim backend's _joints: on the
+UR5e the nearest one on the arm's present shoulder and elbow branches) at once, so the
+path is the straight line in joint space. The flip station's moves (runtime/flip.py) are
+followed too (flip_moves), with the part landing where planned. Here, for a robot whose data give its links' solids
 (Robot.body.shapes: the UR5e's cylinders, runtime/robots/ur5e.toml), that line is sampled
 so that no solid moves more than SAMPLE_MM between samples; each solid becomes spheres of
 its radius along its axis, half a radius apart (between them its surface sags by 3 % of
@@ -17,11 +19,11 @@ own region, which path_checks checks as fingers; the others end inside the next 
 What it does not catch:
   * a part thinner than the sampling (SAMPLE_MM of the solids' motion) passed through
     between two samples;
-  * the joint path of motions the plan does not hold: the flip station's steps, the
-    executor's recoveries and searches, the strategies' corrections in contact; after a
-    flip the path goes on from the joints before it, so it misses what flip_over.tal does
-    on the UR5e cell: from the station the transfer's nearest solution is the other
-    shoulder branch, and the elbow comes down on LOCPIN1 (the simulator stops it);
+  * the joint path of motions the plan does not hold: the executor's recoveries and
+    searches, the strategies' corrections in contact;
+  * at the flip station, where the part really lands (the vision's look moves the regrasp
+    by ~10 mm in the runs) and the station itself (its ledge is not a standing part: the
+    hand goes down onto it);
   * the SIR-1's links: sir1.toml gives no shapes (the simulator's arm.py has them);
   * the conveyor and parts on it (they are not standing parts of the cell model).
 """
@@ -32,7 +34,7 @@ import math
 
 import numpy as np
 
-from runtime import footprint
+from runtime import flip, footprint
 from runtime.robots.base import Unreachable
 from runtime.robots.ur5e import dh_transform
 
@@ -53,6 +55,16 @@ def joints_to(robot, pose: np.ndarray, q: np.ndarray | None) -> np.ndarray | Non
         return np.asarray(robot.move_joints(pose, q).joints_deg, float)
     except Unreachable:
         return None
+
+
+def flip_moves(cell, obj: str, T_flange: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """The flip station's moves (runtime/flip.py) as (why, flange pose), from the flange at
+    T_flange, the part turned over where planned (the vision's look in the run)."""
+    tool = cell.tool.matrix()
+    T_G = np.asarray(T_flange, float) @ tool
+    back = np.linalg.inv(tool)
+    steps = flip.station_moves(cell, obj, T_G) + flip.regrasp_moves(cell, obj, T_G, flip.nominal_turned(cell, obj))
+    return [(why, T @ back) for why, T in steps]
 
 
 def _frames(robot, q: np.ndarray) -> list[np.ndarray]:

@@ -15,8 +15,9 @@ What it does not catch (the simulator's solid arm does, runtime/sim/gripper.py):
   * the real path: the SIR-1 moves joint-interpolated, not straight (a sweep from a
     low pose can bow out by tens of mm);
   * the links: the forearm and the upper arm are not checked, only the hand;
-  * poses whose hand does not point down (the flip station's), and the executor's
-    own motions (the flip station's steps, recoveries);
+  * poses whose hand does not point down (the flip station's: its moves are followed
+    by the links' sweep, and the hand again from the station's lift on), and the
+    executor's own motions (recoveries, searches);
   * the palm and the wrist housing, a part tilted in the grasp, the location noise
     of the parts and the grants' corrections (the plan's nominal poses are checked).
 """
@@ -27,7 +28,7 @@ import math
 
 import numpy as np
 
-from runtime import footprint, geometry, plan as P
+from runtime import flip, footprint, geometry, plan as P
 from runtime.jaws import jaw_width_mm
 from runtime.cellmodel import CellModel
 from tal import link_sweep
@@ -90,7 +91,7 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
                     f"the {cell.robot.name}'s joint path from the {hit[1]} pose to the {hit[2]} pose runs into "
                     f"{hit[3]}: {hit[4]}", span,
                     "plan the poses or the parts so that the arm's links stay clear (the joints move "
-                    "together from one pose's nearest solution to the next)"))
+                    "together to each pose's nearest solution on the arm's present branches)"))
     return out
 
 
@@ -119,11 +120,7 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
                     hit = ("hand", last_why, prim.why, h[0], h[1])
             qn = link_sweep.joints_to(cell.robot, T, q)
             if qn is not None and hit is None:
-                h = link_sweep.sweep_hit(cell.robot, world, cell, q, qn, skip={held, picked})
-                if h:
-                    hit = ("links", last_why or "start", prim.why or "free", h[1],
-                           f"its {h[0].replace('_', ' ')} would be {h[2]:.1f} mm into it, the joints at "
-                           f"({', '.join(f'{v:.1f}' for v in h[3])})°")
+                hit = _links_hit(cell, world, q, qn, {held, picked}, last_why or "start", prim.why or "free")
             q = qn if qn is not None else q
             last, last_why = T, prim.why or "free"
         elif kind is P.Grasp:
@@ -133,7 +130,17 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
         elif kind is P.Flip:
             grasp = geometry.FLIP @ grasp if grasp is not None else None
             part_in_grip = None if grasp is None else geometry.inverse(grasp)
-            last = None                      # the station's own steps are not checked
+            # the station's own moves (runtime/flip.py), the part landing where planned: the links
+            # along them; the hand goes down onto the ledge, and is checked again from the lift on
+            moves = [] if last is None or flip.station(cell) is None else link_sweep.flip_moves(cell, prim.obj, last)
+            for why, T in moves:
+                qn = link_sweep.joints_to(cell.robot, T, q)
+                if qn is not None and hit is None:
+                    hit = _links_hit(cell, world, q, qn, {held, picked}, last_why, why)
+                q = qn if qn is not None else q
+                last, last_why = T, why
+            if not moves:
+                last = None
         elif kind in (P.Pull, P.Insert) and last is not None:
             d = np.asarray(getattr(prim, "direction", (0.0, 0.0, -1.0)), float)
             dist = prim.distance_mm if kind is P.Pull else prim.depth_mm
@@ -162,6 +169,16 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
                     world[prim.obj] = change[1]
                 standing = _standing_key(world)
     return hit, changes, q
+
+
+def _links_hit(cell, world, q, qn, skip, from_why, to_why):
+    """("links", from, to, part, why) of the first link solid that runs into a standing part on
+    the joint path q -> qn, or None."""
+    h = link_sweep.sweep_hit(cell.robot, world, cell, q, qn, skip=skip)
+    if h is None:
+        return None
+    return ("links", from_why, to_why, h[1], f"its {h[0].replace('_', ' ')} would be {h[2]:.1f} mm into it, "
+            f"the joints at ({', '.join(f'{v:.1f}' for v in h[3])})°")
 
 
 def _standing_key(world: dict) -> tuple:

@@ -59,3 +59,22 @@ def test_the_shipped_examples_pass_the_links_sweep_on_the_ur5e_cell():
     for f in sorted((ROOT / "programs").glob("**/*.tal")):
         comp = compile_file(str(f), str(UR5E))
         assert not [d.message for d in comp.diagnostics if "joint path" in d.message], f
+
+
+def test_the_check_follows_the_flip_station_where_the_plain_nearest_solution_hit_locpin1(monkeypatch):
+    # flip_over.tal on the UR5e cell: the joints go on from the station's moves (runtime/flip.py,
+    # the part landing where planned), the arm keeping its branches as the executor does: clean
+    from tal.compiler import compile_file
+    from runtime.robots.ur5e import Ur5e
+    comp = compile_file(str(ROOT / "programs" / "examples" / "flip_over.tal"), str(UR5E))
+    assert not [d.message for d in comp.diagnostics if "joint path" in d.message]
+    lift = next(p for p in comp.plan.steps[0].primitives if getattr(p, "why", "") == "lift")
+    moves = link_sweep.flip_moves(load_cell(UR5E), "WASHER10", P.pose_matrix(lift.pose))
+    assert [why for why, _ in moves] == ["flip_over", "flip_turn", "flip_stand", "flip_back_off", "flip_over",
+                                         "flip_approach", "flip_grasp", "flip_lift"]
+    # with the plain nearest solution (the rule before move_joints) the check sees what the
+    # simulator stopped on: after the regrasp the other shoulder branch, the elbow on LOCPIN1
+    monkeypatch.setattr(Ur5e, "move_joints", Ur5e.nearest)
+    msgs = [d.message for d in path_diagnostics(load_cell(UR5E), comp.plan, [])]
+    assert any("from the flip_lift pose to the transfer pose runs into LOCPIN1" in m and "its elbow" in m
+               for m in msgs), msgs
