@@ -1,7 +1,8 @@
-"""The UR5e's links are solid (runtime/robots/ur5e.toml [[shapes]], built by runtime/sim/body_arm.py):
-a plan that drives its wrist or forearm into the fixture stops as a collision naming both, with the
-SIR-1's safety stop (runtime/sim/backend.py), and its shapes stand where UR's D-H table and
-offsets put them."""
+"""The UR5e's links are solid (runtime/robots/ur5e.toml [[shapes]], built by runtime/sim/body_arm.py),
+and so are its palm and fingers (the SIR-1's, runtime/sim/gripper.py, on the flange sensor's tool
+side): a plan that drives its hand or forearm into the fixture stops as a collision naming both,
+with the SIR-1's safety stop (runtime/sim/backend.py); its shapes stand where UR's D-H table and
+offsets put them, and the part it holds between its fingers is no collision."""
 from pathlib import Path
 
 import mujoco
@@ -53,22 +54,25 @@ def test_the_links_stand_where_the_d_h_table_and_urs_offsets_put_them(cell):
     assert ("elbow", "BLOCKS") in sim.arm_contacts()
 
 
-def test_a_plan_driving_the_wrist_into_the_block_ends_matfail_collision_naming_both(cell):
+def test_a_plan_driving_the_hand_into_the_block_ends_matfail_collision_naming_both(cell):
     sim = SimCell.from_cell(cell, seed=1, objects=["FORK"], holes=[])
     backend = SimBackend(cell, sim=sim)
-    # the flange 100 mm above the table beside BLOCKS (y from −50 to 50 mm, its top at 120 mm), then
-    # across it: the wrist 3 housing (r 45 mm, from the flange up) meets the block's side
+    # the fingertips 80 mm above the table beside BLOCKS (y from −50 to 50 mm, from 70 to 120 mm
+    # high, on its riser up to 70 mm), then across it. The fingers hang 150 mm below the flange:
+    # lower, they would meet the fixture table first (this test drove the wrist 3 into the block
+    # at a flange height of 100 mm before the fingers were solid: its fingertips went through the table)
     step = P.Step(line=1, source="sweep", primitives=(
-        P.MoveFree(line=1, pose=(-500.0, -160.0, 250.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="transfer"),
-        P.MoveFree(line=1, pose=(-500.0, -160.0, 100.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="position"),
-        P.MoveFree(line=1, pose=(-500.0, 0.0, 100.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="position"),
+        P.MoveFree(line=1, pose=(-500.0, -200.0, 260.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="transfer"),
+        P.MoveFree(line=1, pose=(-500.0, -200.0, 230.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="position"),
+        P.MoveFree(line=1, pose=(-500.0, 0.0, 230.0, 180.0, 0.0, 0.0), speed_mm_s=100.0, why="position"),
     ))
     r = Executor(cell, backend).run_step(step)
     assert r.robstate == MATFAIL and r.failure == "collision", r.detail
-    assert "the wrist 3 touched BLOCKS" in r.detail, r.detail
-    # it stopped at the touch: the wrist housing's edge at the block's face, far short of the goal
+    assert r.detail == "the finger a touched BLOCKS during free motion", r.detail
+    # it stopped at the touch: the leading finger's outer face (27 + 4 mm off the grip axis, open)
+    # at the block's face, far short of the goal
     y = sim.data.xpos[sim.model.body("arm_flange").id][1] * 1000.0
-    assert -50.0 - 45.0 - 5.0 < y < -50.0 - 45.0 + 5.0, y
+    assert -50.0 - 31.0 - 5.0 < y < -50.0 - 31.0 + 5.0, y
 
 
 def test_the_forearm_lowered_onto_the_block_stops_there_naming_it(cell):
@@ -82,3 +86,62 @@ def test_the_forearm_lowered_onto_the_block_stops_there_naming_it(cell):
         backend.move_flange(beyond, 100.0, 48.0)
     assert stop.value.kind == "collision" and "the forearm touched BLOCKS" in stop.value.detail, stop.value.detail
     assert sim.arm_contacts()                        # stopped in the cycle of the touch, not past it
+
+
+def _grip_at(backend, cell, xyz):
+    """Move the flange so that the grip frame {G} is at xyz (mm), the hand pointing down."""
+    from runtime import geometry as G
+    T_G = G.transform(tuple(xyz), G.rot_x(180.0))
+    backend.move_flange(T_G @ G.inverse(cell.tool.matrix()), 100.0, 48.0)
+
+
+def test_the_fingers_are_solid_on_the_sensors_tool_side_and_close_along_the_grip_y(cell):
+    from runtime.jaws import jaw_width_mm
+    sim = SimCell.from_cell(cell, seed=0, objects=["FORK"], holes=[])
+    m = sim.model
+    for name in ("palm", "finger_a", "finger_b"):
+        assert m.geom(name).contype == [4], name                 # arm shapes: they meet the cell
+    # on the flange sensor's tool side (what they touch loads the sensor), massless there: the
+    # gripper's 0.3 kg stays on the flange, as the arm always carried it
+    assert m.body(m.geom_bodyid[m.geom("palm").id]).name == "ft_tool"
+    assert m.body_mass[m.body("ft_tool").id] == 0.0 and m.body_mass[m.body("arm_flange").id] == pytest.approx(0.3)
+    # tips at {G}, 150 mm beyond the flange face, from the palm's face 20 mm out
+    g = m.geom("finger_a").id
+    assert m.geom_size[g][2] * 2000.0 == pytest.approx(130.0)
+    widest = max(jaw_width_mm(o) for o in cell.objects.values() if o.location.kind != "fixed")
+    assert sim.gripper.open_half_mm == pytest.approx(widest / 2 + 3.0)
+    sim.gripper.close_on(cell.objects["FORK"])
+    assert np.abs(m.body_pos[sim.gripper.bodies][:, 1]) * 1000.0 == pytest.approx([7.0 + 4.0] * 2)
+
+
+def test_a_finger_driven_sideways_into_a_standing_pin_stops_as_a_collision_naming_both(cell):
+    sim = SimCell.from_cell(cell, seed=1, objects=["LOCPIN1"], holes=["BLOCKS_SIDE9"])
+    backend = SimBackend(cell, sim=sim)
+    pin = sim.object_pose("LOCPIN1")[:3, 3]          # LOCPIN1 stands 10 mm out of the block's top
+    low = pin[2] + 12.5 - 5.0                         # the fingertips 5 mm below the pin's top
+    # hand down: {G} y is base −y, so finger b is 27 mm on the −y side of the grip axis (open)
+    _grip_at(backend, cell, (pin[0], pin[1] + 60.0, low + 60.0))
+    _grip_at(backend, cell, (pin[0], pin[1] + 60.0, low))
+    assert sim.arm_contacts() == []
+    with pytest.raises(SafetyStop) as stop:
+        _grip_at(backend, cell, (pin[0], pin[1], low))
+    assert stop.value.kind == "collision"
+    assert "the finger b touched LOCPIN1" in stop.value.detail, stop.value.detail
+    # stopped at the touch: the pin stands where it stood
+    assert np.linalg.norm(sim.object_pose("LOCPIN1")[:3, 3] - pin) < 0.1
+
+
+def test_the_part_held_between_the_closed_fingers_is_no_collision(cell):
+    sim = SimCell.from_cell(cell, seed=1, objects=["LOCPIN1"], holes=["BLOCKS_SIDE9"])
+    backend = SimBackend(cell, sim=sim)
+    T_G = sim.object_pose("LOCPIN1") @ cell.objects["LOCPIN1"].grasp.matrix()
+    _grip_at(backend, cell, T_G[:3, 3] + [0.0, 0.0, 40.0])
+    _grip_at(backend, cell, T_G[:3, 3])
+    assert sim.grasp("LOCPIN1")
+    # the fingers close on its 7.99 mm: their faces on it, and it is not a contact of the arm's
+    assert np.abs(sim.model.body_pos[sim.gripper.bodies][:, 1]) * 1000.0 == pytest.approx([7.99 / 2 + 4.0] * 2)
+    sim.advance(0.05)
+    assert sim.arm_contacts() == []
+    _grip_at(backend, cell, T_G[:3, 3] + [0.0, 0.0, 40.0])          # drawn out of its hole, held
+    assert sim.arm_contacts() == []
+    assert sim.object_pose("LOCPIN1")[2, 3] > T_G[2, 3] + 30.0

@@ -1,5 +1,10 @@
 """Collision shapes of the SIR-1's links and its gripper, and the fingers' opening.
 
+The same palm and fingers are every arm's gripper: a robot built from its own data
+(sim_arm.BodySimArm, the UR5e) gets them on the body the grasp hangs from (its flange
+sensor's tool side, so the sensor feels what they touch), massless there: the gripper's
+mass stays on the flange where that arm has always carried it.
+
 Until these existed the arm was visual only, so a plan that drove the forearm
 through the fixture, or the fingers into a neighbouring peg, ran
 "successfully". The shapes are the arm's drawing (arm.py's visuals), made solid:
@@ -78,10 +83,7 @@ class Gripper:
 
     @classmethod
     def of(cls, model: mujoco.MjModel, cell) -> "Gripper":
-        try:
-            fingers = np.array([model.geom(n).id for n in FINGER_NAMES], dtype=int)
-        except KeyError:         # an arm built from a robot's own data (sim_arm.BodySimArm): visual fingers only
-            fingers = np.zeros(0, dtype=int)
+        fingers = np.array([model.geom(n).id for n in FINGER_NAMES], dtype=int)
         arm = np.array([model.geom_contype[g] == S.GROUP_ARM for g in range(model.ngeom)], bool)
         widest = max((jaw_width_mm(o) for o in cell.objects.values() if o.location.kind != "fixed"),
                      default=20.0)

@@ -95,6 +95,7 @@ class SceneBuilder:
         self._arm = arm.build(spec, cell.tool.xyz_mm)
         # the body the gripper and the grasp weld hang from: the flange, or the sensor's tool side
         self._grip_body_name = self._build_flange_sensor(spec) if self.flange_sensor else self._arm.flange_body
+        arm.add_gripper(spec.body(self._grip_body_name), cell.tool.xyz_mm)
         self._compliance = compliance_mod.build(
             spec, spec.body(self._grip_body_name), cell.tool.matrix(), cell.gripper,
             compliance_mod.fitted_rcc(cell, rcc), *compliance_mod.load_of(cell))

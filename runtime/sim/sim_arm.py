@@ -24,7 +24,7 @@ from runtime.robots.base import Robot
 from runtime.robots.sir1 import Sir1Model
 from runtime.robots.sir1_robot import sir1_model_of
 from runtime.sim import arm as arm_mod
-from runtime.sim import body_arm
+from runtime.sim import body_arm, gripper
 
 LIMIT_MARGIN_DEG = 1e-3     # targets stay a hair inside the limits, so the servos never press on a stop
 
@@ -46,6 +46,10 @@ class SimArm:
 
     def build(self, spec: mujoco.MjSpec, tool_xyz_mm: npt.ArrayLike) -> ArmNames:
         raise NotImplementedError
+
+    def add_gripper(self, body, tool_xyz_mm: npt.ArrayLike) -> None:
+        """The solid palm and fingers (gripper.py) on `body`, the one the grasp hangs from (the
+        flange, or a flange sensor's tool side), when the arm's own model has not built them."""
 
     def clip(self, q: npt.ArrayLike) -> np.ndarray:
         """The nearest joint vector inside the limits the servos are held to."""
@@ -105,15 +109,22 @@ class BodySimArm(SimArm):
         flange = spec.body(arm.flange_body)
         t = [float(v) / 1000.0 for v in np.asarray(tool_xyz_mm)]
         flange.add_site(name="grip", pos=t, size=[0.003] * 3)
-        # the gripper, visual only (the grasp is a weld): a palm and two fingers to the grip frame
+        # the gripper's mass (0.3 kg: palm and fingers) on the flange, ahead of a flange sensor, as
+        # the arm has always carried it: hidden mass only (group 3, no contact). The gripper one
+        # sees and that touches is add_gripper's, massless, on what the grasp hangs from.
         flange.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03, 0.015, 0.01], pos=[0, 0, 0.01],
-                        contype=0, conaffinity=0, group=1, mass=0.2, rgba=[0.2, 0.2, 0.25, 1])
+                        contype=0, conaffinity=0, group=3, mass=0.2, rgba=[0.2, 0.2, 0.25, 0])
         for side in (-1, 1):
             flange.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.004, 0.01, max(t[2] - 0.01, 0.002) / 2],
                             pos=[side * 0.017, 0, 0.01 + max(t[2] - 0.01, 0.002) / 2], contype=0,
-                            conaffinity=0, group=1, mass=0.05, rgba=[0.25, 0.25, 0.3, 1])
+                            conaffinity=0, group=3, mass=0.05, rgba=[0.25, 0.25, 0.3, 0])
         self.names = ArmNames(arm.joints, (), arm.flange_body)
         return self.names
+
+    def add_gripper(self, body, tool_xyz_mm: npt.ArrayLike) -> None:
+        # the SIR-1's palm and fingers (gripper.py), to this arm's grip frame: they close along
+        # {G} y at the grasp model's widths (runtime/jaws.py), as the SIR-1's do
+        gripper.add_fingers(body, float(np.asarray(tool_xyz_mm, float)[2]) / 1000.0, 0.0)
 
     def clip(self, q: npt.ArrayLike) -> np.ndarray:
         return np.clip(np.array(q, float), self._lo, self._hi)
