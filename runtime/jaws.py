@@ -9,6 +9,18 @@ from __future__ import annotations
 
 import numpy as np
 
+# The fingers (runtime/sim/gripper.py builds them, tal/path_checks.py checks them): boxes FINGER_WIDE_MM
+# wide (across the jaws' axis) and FINGER_THICK_MM thick (along it), from the palm's face, PALM_MM
+# beyond the wrist or flange face, to the grip frame {G}: the cell model's `tool`.
+FINGER_THICK_MM = 8.0
+FINGER_WIDE_MM = 10.0       # assumed: at the flip station the hand lies on its side over the ledge
+PALM_MM = 20.0
+
+
+def finger_length_mm(tool_z_mm: float) -> float:
+    """From the palm's face to the fingertips at {G}, `tool_z_mm` beyond the wrist or flange face."""
+    return tool_z_mm - PALM_MM
+
 
 def jaw_width_mm(obj) -> float:
     """The part's extent across the jaws (mm): along {G} y, in the part's frame."""

@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from runtime import flip, footprint, geometry, plan as P
-from runtime.jaws import jaw_width_mm
+from runtime.jaws import FINGER_THICK_MM, FINGER_WIDE_MM, finger_length_mm, jaw_width_mm
 from runtime.cellmodel import CellModel
 from tal import link_sweep
 from tal.checker import Task
@@ -37,7 +37,7 @@ from tal.diagnostics import Diagnostic, Span
 
 SAMPLE_MM = 5.0
 TOL_MM = 1.0                   # touching at the end of a move is planned (a part set down)
-FINGER_MM = 8.0                # the fingers' thickness (runtime/sim/gripper.py)
+FINGER_MM = FINGER_THICK_MM     # the fingers' thickness (runtime/jaws.py)
 OPEN_MARGIN_MM = 3.0           # the open jaws beyond the widest part (the grasp capture)
 
 
@@ -227,11 +227,12 @@ def _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leavin
     half = jaw_width_mm(cell.objects[held]) / 2 if held else open_half
     own = {held, picked}
     ga = A @ tool
+    fg = finger(cell)
     world = _near(cell, world, ga[:3, 3], (B @ tool)[:3, 3], held, grasp, half)
     for i in range(n + 1):
         G = np.array(ga)
         G[:3, 3] = ga[:3, 3] + ((B @ tool)[:3, 3] - ga[:3, 3]) * (i / n)     # the grip moves with the wrist
-        bodies = [(f"finger {k + 1}", FINGER, G @ geometry.translate(0, side * (half + FINGER_MM / 2), -FINGER.size_mm[2] / 2))
+        bodies = [(f"finger {k + 1}", fg, G @ geometry.translate(0, side * (half + FINGER_MM / 2), -fg.size_mm[2] / 2))
                   for k, side in enumerate((-1, 1))]
         if held:
             bodies.append((f"the held {held}", cell.objects[held], G @ geometry.inverse(grasp)))
@@ -240,7 +241,7 @@ def _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leavin
                 continue
             o = cell.objects[name]
             for what, body, at in bodies:
-                if name == leaving and body is not FINGER:
+                if name == leaving and body is not fg:
                     continue
                 depth = footprint.overlap_mm(body, at, o, pose)
                 if depth > TOL_MM:
@@ -253,7 +254,8 @@ def _near(cell, world: dict, p0: np.ndarray, p1: np.ndarray, held, grasp, half: 
     """The standing parts the hand can reach on the straight path p0 -> p1 of its grip point:
     bounding spheres (conservative), so the sampled overlaps run only for those (a 160-line
     program's check spent most of its time on parts a metre away)."""
-    reach = math.hypot(half + FINGER_MM, FINGER.size_mm[0] / 2, FINGER.size_mm[2])
+    fg = finger(cell)
+    reach = math.hypot(half + FINGER_MM, fg.size_mm[0] / 2, fg.size_mm[2])
     if held:
         reach = max(reach, float(np.linalg.norm(grasp[:3, 3]) + np.linalg.norm(footprint.extent(cell.objects[held]))))
     d = p1 - p0
@@ -274,9 +276,19 @@ def step_obj(step) -> str | None:
 
 
 class _Finger:
-    """A finger as the footprint module sees a part: a box along the approach, its tip at {G}."""
+    """A finger as the footprint module sees a part: a box along the approach, its tip at {G}
+    (runtime/jaws.py's, as runtime/sim/gripper.py builds it: from the palm's face to the grip)."""
     shape = "box"
-    size_mm = (10.0, FINGER_MM, 40.0)            # runtime/sim/gripper.py: 10 wide, 8 thick, palm to grip
+
+    def __init__(self, length_mm: float):
+        self.size_mm = (FINGER_WIDE_MM, FINGER_MM, length_mm)
 
 
-FINGER = _Finger()
+@functools.lru_cache(maxsize=8)
+def _finger_of(length_mm: float) -> _Finger:
+    return _Finger(length_mm)
+
+
+def finger(cell) -> _Finger:
+    """The cell's finger: as long as its tool reaches beyond the palm (the SIR-1's 40 mm, the UR5e's 130)."""
+    return _finger_of(finger_length_mm(float(cell.tool.xyz_mm[2])))

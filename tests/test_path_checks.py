@@ -59,3 +59,25 @@ def test_a_repeated_step_is_reported_on_each_line_and_the_memo_follows_the_stand
              if o.location.kind in ("fixed", "assembled") and o.name != "LOCPIN1"}
     assert path_diagnostics(thesis_cell, plan, [], world=world) == []        # the pin taken out: clear
     assert len(path_diagnostics(thesis_cell, plan, [])) == 2                 # and back: hit again
+
+
+def test_the_fingers_are_as_long_as_the_cells_tool_reaches_beyond_the_palm(thesis_cell, root):
+    # a pin whose foot is 60 mm above the grip point, in a finger's path: past the SIR-1's 40 mm
+    # fingers (its tool 60 mm beyond the wrist, less the 20 mm palm), across the UR5e's 130 mm
+    from runtime import geometry as G
+    from runtime.cellmodel import load_cell
+    from tal.path_checks import finger
+    ur5e = load_cell(root / "programs" / "cells" / "thesis_ur5e.toml")
+    assert finger(thesis_cell).size_mm[2] == 40.0 and finger(ur5e).size_mm[2] == 130.0
+    for cell, hits in ((thesis_cell, False), (ur5e, True)):
+        tool = cell.tool.xyz_mm[2]
+        grip = (-450.0, 250.0, 150.0) if cell is ur5e else (400.0, 0.0, -100.0)
+        side = 27.0                                    # a finger's middle off the grip axis (open)
+        pin = G.translate(grip[0], grip[1] + side, grip[2] + 60.0 + cell.objects["LOCPIN1"].length_mm / 2)
+        plan = _plan(((grip[0] - 60.0, grip[1], grip[2] + tool), "transfer"),
+                     ((grip[0] + 60.0, grip[1], grip[2] + tool), "position"))
+        plan = P.Plan(cell.name, "", steps=plan.steps)
+        diags = path_diagnostics(cell, plan, [], world={"LOCPIN1": pin})
+        assert bool(diags) == hits, (cell.name, [d.message for d in diags])
+        if hits:
+            assert "the hand's path from the transfer pose to the position pose runs into LOCPIN1: a finger" in diags[0].message

@@ -36,15 +36,16 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from runtime import jaws
 from runtime.jaws import jaw_width_mm
 from runtime.sim import settings as S
 
 LINK_RADIUS_M = 0.025         # arm.py's visual capsules
 SHOULDER_RADIUS_M = 0.03
-PALM_HALF_M = (0.03, 0.015, 0.01)
-FINGER_THICK_HALF_M = 0.004
-FINGER_WIDE_HALF_M = 0.005      # 10 mm wide (assumed): at the flip station the hand lies on its side over the ledge
-PALM_BOTTOM_M = 0.02          # the fingers start at the palm's face
+PALM_HALF_M = (0.03, 0.015, jaws.PALM_MM / 2000.0)
+FINGER_THICK_HALF_M = jaws.FINGER_THICK_MM / 2000.0
+FINGER_WIDE_HALF_M = jaws.FINGER_WIDE_MM / 2000.0
+PALM_BOTTOM_M = jaws.PALM_MM / 1000.0     # the fingers start at the palm's face
 OPEN_MARGIN_MM = 3.0          # cell.py's GRASP_CAPTURE_MM: what the open jaws can still capture
 FINGER_NAMES = ("finger_a", "finger_b")
 
