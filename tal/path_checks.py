@@ -15,8 +15,9 @@ What it does not catch (the simulator's solid arm does, runtime/sim/gripper.py):
   * the real path: the SIR-1 moves joint-interpolated, not straight (a sweep from a
     low pose can bow out by tens of mm);
   * the links: the forearm and the upper arm are not checked, only the hand;
-  * poses whose hand does not point down (the flip station's), and the executor's
-    own motions (the flip station's steps, recoveries);
+  * poses whose hand does not point down (the flip station's: its moves are followed
+    by the links' sweep, and the hand again from the station's lift on), and the
+    executor's own motions (recoveries, searches);
   * the palm and the wrist housing, a part tilted in the grasp, the location noise
     of the parts and the grants' corrections (the plan's nominal poses are checked).
 """
@@ -27,8 +28,8 @@ import math
 
 import numpy as np
 
-from runtime import footprint, geometry, plan as P
-from runtime.jaws import jaw_width_mm
+from runtime import flip, footprint, geometry, plan as P
+from runtime.jaws import FINGER_THICK_MM, FINGER_WIDE_MM, finger_length_mm, jaw_width_mm
 from runtime.cellmodel import CellModel
 from tal import link_sweep
 from tal.checker import Task
@@ -36,7 +37,7 @@ from tal.diagnostics import Diagnostic, Span
 
 SAMPLE_MM = 5.0
 TOL_MM = 1.0                   # touching at the end of a move is planned (a part set down)
-FINGER_MM = 8.0                # the fingers' thickness (runtime/sim/gripper.py)
+FINGER_MM = FINGER_THICK_MM     # the fingers' thickness (runtime/jaws.py)
 OPEN_MARGIN_MM = 3.0           # the open jaws beyond the widest part (the grasp capture)
 
 
@@ -90,7 +91,7 @@ def path_diagnostics(cell: CellModel, plan: P.Plan, tasks: list[Task],
                     f"the {cell.robot.name}'s joint path from the {hit[1]} pose to the {hit[2]} pose runs into "
                     f"{hit[3]}: {hit[4]}", span,
                     "plan the poses or the parts so that the arm's links stay clear (the joints move "
-                    "together from one pose's nearest solution to the next)"))
+                    "together to each pose's nearest solution on the arm's present branches)"))
     return out
 
 
@@ -119,11 +120,7 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
                     hit = ("hand", last_why, prim.why, h[0], h[1])
             qn = link_sweep.joints_to(cell.robot, T, q)
             if qn is not None and hit is None:
-                h = link_sweep.sweep_hit(cell.robot, world, cell, q, qn, skip={held, picked})
-                if h:
-                    hit = ("links", last_why or "start", prim.why or "free", h[1],
-                           f"its {h[0].replace('_', ' ')} would be {h[2]:.1f} mm into it, the joints at "
-                           f"({', '.join(f'{v:.1f}' for v in h[3])})°")
+                hit = _links_hit(cell, world, q, qn, {held, picked}, last_why or "start", prim.why or "free")
             q = qn if qn is not None else q
             last, last_why = T, prim.why or "free"
         elif kind is P.Grasp:
@@ -133,7 +130,17 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
         elif kind is P.Flip:
             grasp = geometry.FLIP @ grasp if grasp is not None else None
             part_in_grip = None if grasp is None else geometry.inverse(grasp)
-            last = None                      # the station's own steps are not checked
+            # the station's own moves (runtime/flip.py), the part landing where planned: the links
+            # along them; the hand goes down onto the ledge, and is checked again from the lift on
+            moves = [] if last is None or flip.station(cell) is None else link_sweep.flip_moves(cell, prim.obj, last)
+            for why, T in moves:
+                qn = link_sweep.joints_to(cell.robot, T, q)
+                if qn is not None and hit is None:
+                    hit = _links_hit(cell, world, q, qn, {held, picked}, last_why, why)
+                q = qn if qn is not None else q
+                last, last_why = T, why
+            if not moves:
+                last = None
         elif kind in (P.Pull, P.Insert) and last is not None:
             d = np.asarray(getattr(prim, "direction", (0.0, 0.0, -1.0)), float)
             dist = prim.distance_mm if kind is P.Pull else prim.depth_mm
@@ -162,6 +169,16 @@ def _step(cell, world: dict, standing, step, tool, open_half, at_rest, q=None):
                     world[prim.obj] = change[1]
                 standing = _standing_key(world)
     return hit, changes, q
+
+
+def _links_hit(cell, world, q, qn, skip, from_why, to_why):
+    """("links", from, to, part, why) of the first link solid that runs into a standing part on
+    the joint path q -> qn, or None."""
+    h = link_sweep.sweep_hit(cell.robot, world, cell, q, qn, skip=skip)
+    if h is None:
+        return None
+    return ("links", from_why, to_why, h[1], f"its {h[0].replace('_', ' ')} would be {h[2]:.1f} mm into it, "
+            f"the joints at ({', '.join(f'{v:.1f}' for v in h[3])})°")
 
 
 def _standing_key(world: dict) -> tuple:
@@ -210,11 +227,12 @@ def _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leavin
     half = jaw_width_mm(cell.objects[held]) / 2 if held else open_half
     own = {held, picked}
     ga = A @ tool
+    fg = finger(cell)
     world = _near(cell, world, ga[:3, 3], (B @ tool)[:3, 3], held, grasp, half)
     for i in range(n + 1):
         G = np.array(ga)
         G[:3, 3] = ga[:3, 3] + ((B @ tool)[:3, 3] - ga[:3, 3]) * (i / n)     # the grip moves with the wrist
-        bodies = [(f"finger {k + 1}", FINGER, G @ geometry.translate(0, side * (half + FINGER_MM / 2), -FINGER.size_mm[2] / 2))
+        bodies = [(f"finger {k + 1}", fg, G @ geometry.translate(0, side * (half + FINGER_MM / 2), -fg.size_mm[2] / 2))
                   for k, side in enumerate((-1, 1))]
         if held:
             bodies.append((f"the held {held}", cell.objects[held], G @ geometry.inverse(grasp)))
@@ -223,7 +241,7 @@ def _segment_now(cell, world, A, B, tool, held, grasp, open_half, picked, leavin
                 continue
             o = cell.objects[name]
             for what, body, at in bodies:
-                if name == leaving and body is not FINGER:
+                if name == leaving and body is not fg:
                     continue
                 depth = footprint.overlap_mm(body, at, o, pose)
                 if depth > TOL_MM:
@@ -236,7 +254,8 @@ def _near(cell, world: dict, p0: np.ndarray, p1: np.ndarray, held, grasp, half: 
     """The standing parts the hand can reach on the straight path p0 -> p1 of its grip point:
     bounding spheres (conservative), so the sampled overlaps run only for those (a 160-line
     program's check spent most of its time on parts a metre away)."""
-    reach = math.hypot(half + FINGER_MM, FINGER.size_mm[0] / 2, FINGER.size_mm[2])
+    fg = finger(cell)
+    reach = math.hypot(half + FINGER_MM, fg.size_mm[0] / 2, fg.size_mm[2])
     if held:
         reach = max(reach, float(np.linalg.norm(grasp[:3, 3]) + np.linalg.norm(footprint.extent(cell.objects[held]))))
     d = p1 - p0
@@ -257,9 +276,19 @@ def step_obj(step) -> str | None:
 
 
 class _Finger:
-    """A finger as the footprint module sees a part: a box along the approach, its tip at {G}."""
+    """A finger as the footprint module sees a part: a box along the approach, its tip at {G}
+    (runtime/jaws.py's, as runtime/sim/gripper.py builds it: from the palm's face to the grip)."""
     shape = "box"
-    size_mm = (10.0, FINGER_MM, 40.0)            # runtime/sim/gripper.py: 10 wide, 8 thick, palm to grip
+
+    def __init__(self, length_mm: float):
+        self.size_mm = (FINGER_WIDE_MM, FINGER_MM, length_mm)
 
 
-FINGER = _Finger()
+@functools.lru_cache(maxsize=8)
+def _finger_of(length_mm: float) -> _Finger:
+    return _Finger(length_mm)
+
+
+def finger(cell) -> _Finger:
+    """The cell's finger: as long as its tool reaches beyond the palm (the SIR-1's 40 mm, the UR5e's 130)."""
+    return _finger_of(finger_length_mm(float(cell.tool.xyz_mm[2])))

@@ -1,5 +1,10 @@
 """Collision shapes of the SIR-1's links and its gripper, and the fingers' opening.
 
+The same palm and fingers are every arm's gripper: a robot built from its own data
+(sim_arm.BodySimArm, the UR5e) gets them on the body the grasp hangs from (its flange
+sensor's tool side, so the sensor feels what they touch), massless there: the gripper's
+mass stays on the flange where that arm has always carried it.
+
 Until these existed the arm was visual only, so a plan that drove the forearm
 through the fixture, or the fingers into a neighbouring peg, ran
 "successfully". The shapes are the arm's drawing (arm.py's visuals), made solid:
@@ -31,15 +36,16 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from runtime import jaws
 from runtime.jaws import jaw_width_mm
 from runtime.sim import settings as S
 
 LINK_RADIUS_M = 0.025         # arm.py's visual capsules
 SHOULDER_RADIUS_M = 0.03
-PALM_HALF_M = (0.03, 0.015, 0.01)
-FINGER_THICK_HALF_M = 0.004
-FINGER_WIDE_HALF_M = 0.005      # 10 mm wide (assumed): at the flip station the hand lies on its side over the ledge
-PALM_BOTTOM_M = 0.02          # the fingers start at the palm's face
+PALM_HALF_M = (0.03, 0.015, jaws.PALM_MM / 2000.0)
+FINGER_THICK_HALF_M = jaws.FINGER_THICK_MM / 2000.0
+FINGER_WIDE_HALF_M = jaws.FINGER_WIDE_MM / 2000.0
+PALM_BOTTOM_M = jaws.PALM_MM / 1000.0     # the fingers start at the palm's face
 OPEN_MARGIN_MM = 3.0          # cell.py's GRASP_CAPTURE_MM: what the open jaws can still capture
 FINGER_NAMES = ("finger_a", "finger_b")
 
@@ -78,10 +84,7 @@ class Gripper:
 
     @classmethod
     def of(cls, model: mujoco.MjModel, cell) -> "Gripper":
-        try:
-            fingers = np.array([model.geom(n).id for n in FINGER_NAMES], dtype=int)
-        except KeyError:         # an arm built from a robot's own data (sim_arm.BodySimArm): visual fingers only
-            fingers = np.zeros(0, dtype=int)
+        fingers = np.array([model.geom(n).id for n in FINGER_NAMES], dtype=int)
         arm = np.array([model.geom_contype[g] == S.GROUP_ARM for g in range(model.ngeom)], bool)
         widest = max((jaw_width_mm(o) for o in cell.objects.values() if o.location.kind != "fixed"),
                      default=20.0)
