@@ -7,6 +7,7 @@ results file as each trial finishes, resumable.
     trials = 50                               # per strategy, per grid cell and seed
     reduced = true                            # the reduced scene (only the bench's hole cut)
     ideal_sensor = false
+    rcc = true                                # the cell model's RCC mounted (false: off; absent: as its `fitted` says)
     [grid]
     strategies = ["thesis", "admittance"]
     lateral_mm = [0.5, 1.0]                   # ± range of the drawn lateral error
@@ -60,6 +61,7 @@ class Campaign:
     ideal_sensor: bool = False
     results: str = ""                    # the results file
     strategy_params: dict = field(default_factory=dict)   # strategy -> {param: value} (tal tune)
+    rcc: Optional[bool] = None           # the cell model's RCC: None as its `fitted` says, True on, False off
 
     def cells(self) -> list[dict]:
         """Every grid cell: a value of each swept variable."""
@@ -73,7 +75,9 @@ class Campaign:
         return {"line": self.line, "trials": self.trials, "strategies": list(self.strategies),
                 "grid": {k: list(v) for k, v in self.grid.items()}, "seeds": list(self.seeds),
                 "reduced": self.reduced, "ideal_sensor": self.ideal_sensor,
-                "strategy_params": self.strategy_params}
+                "strategy_params": self.strategy_params,
+                # only when set, so the campaigns from before the key keep their hash
+                **({} if self.rcc is None else {"rcc": self.rcc})}
 
 
 def load_campaign(path: str) -> Campaign:
@@ -96,7 +100,7 @@ def parse_campaign(data: dict, path: str) -> Campaign:
     if unknown:
         raise bad(sorted(unknown)[0], "unknown table (a campaign has [campaign] and [grid])")
     c, g = data.get("campaign", {}), data.get("grid", {})
-    known_c = {"program", "line", "trials", "reduced", "ideal_sensor", "results"}
+    known_c = {"program", "line", "trials", "reduced", "ideal_sensor", "rcc", "results"}
     for k in c:
         if k not in known_c:
             raise bad(f"campaign.{k}", f"unknown key; known: {', '.join(sorted(known_c))}")
@@ -113,7 +117,7 @@ def parse_campaign(data: dict, path: str) -> Campaign:
     trials = c.get("trials", 20)
     if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
         raise bad("campaign.trials", "a whole number of trials, at least 1")
-    for k in ("reduced", "ideal_sensor"):
+    for k in ("reduced", "ideal_sensor", "rcc"):
         if not isinstance(c.get(k, False), bool):
             raise bad(f"campaign.{k}", "true or false")
     strategies = g.get("strategies", ["thesis", "admittance"])
@@ -153,7 +157,8 @@ def parse_campaign(data: dict, path: str) -> Campaign:
     if not isinstance(results, str):
         raise bad("campaign.results", "a file name")
     return Campaign(path, program, line, trials, tuple(strategies), grid, tuple(seeds),
-                    c.get("reduced", False), c.get("ideal_sensor", False), os.path.join(here, results))
+                    c.get("reduced", False), c.get("ideal_sensor", False), os.path.join(here, results),
+                    rcc=c.get("rcc"))
 
 
 # -- the trials ---------------------------------------------------------------

@@ -350,7 +350,7 @@ def compile_insertion(args, line, purpose: str):
 # not ignored.
 _BENCH_ONLY = {"trials": 500, "strategies": "thesis,admittance", "strategy": None, "lateral": 1.0, "tilt": 1.0,
                "seed": 1, "cell_kind": "sim", "rate": None, "ideal": False, "ideal_sensor": False, "line": None,
-               "report": None}
+               "report": None, "rcc": "cell"}
 
 
 def _refuse_flags(args, what: str, also: dict) -> None:
@@ -377,7 +377,7 @@ def campaign_main(args) -> int:
         return 2
     base = bench.SimTrialFactory(cell_path=os.path.abspath(comp.cell_path), peg=ins.peg_side,
                                  hole_side=ins.hole_side, ideal_sensor=camp.ideal_sensor,
-                                 reduced=camp.reduced).with_contents()
+                                 reduced=camp.reduced, rcc=camp.rcc).with_contents()
     try:
         C.check_cells(camp, base)
         head = C.header(camp, comp.text, base.text(), base.conditions())

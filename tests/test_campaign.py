@@ -36,11 +36,21 @@ def test_a_campaign_file_gives_its_grid(tmp_path):
     ('[campaign]\nprogram = "p.tal"\n[grid]\nseeds = [1, 1]\n', "grid.seeds"),
     ('[campaign]\nprogram = "p.tal"\n[grid]\nrate_hz = []\n', "grid.rate_hz: an empty list"),
     ('[campaign]\nprogram = "p.tal"\ntrials = 0\n', "campaign.trials"),
+    ('[campaign]\nprogram = "p.tal"\nrcc = "on"\n', "campaign.rcc: true or false"),
     ('[campaign\n', "TOML syntax error"),
 ])
 def test_a_bad_campaign_file_says_where(text, says, tmp_path):
     with pytest.raises(C.CampaignError, match=r"c\.toml: .*" + says.replace("(", r"\(").replace("[", r"\[")):
         parse(text, tmp_path)
+
+
+def test_a_campaign_mounts_the_rcc_and_its_hash_says_so(tmp_path):
+    base = '[campaign]\nprogram = "p.tal"\n'
+    c, on, off = (parse(base + extra, tmp_path) for extra in ("", "rcc = true\n", "rcc = false\n"))
+    assert (c.rcc, on.rcc, off.rcc) == (None, True, False)
+    assert "rcc" not in c.as_dict()              # the campaigns from before the key keep their hash
+    hashes = {C.campaign_hash(x, "", "") for x in (c, on, off)}
+    assert len(hashes) == 3
 
 
 HEAD = {"format": C.FORMAT, "campaign_hash": "abc", "git_commit": "1234", "mujoco": "3.0"}
@@ -213,6 +223,7 @@ def test_a_killed_campaign_loses_only_the_trials_in_flight(tmp_path):
 @pytest.mark.parametrize("argv, says", [
     (["bench", "--campaign", "c.toml", "--trials", "5"], "--trials: not for --campaign"),
     (["bench", "--campaign", "c.toml", "--rate", "40", "--ideal"], "--rate, --ideal: not for --campaign"),
+    (["bench", "--campaign", "c.toml", "--rcc", "on"], "--rcc: not for --campaign"),
     (["bench", "report", "r.jsonl", "--seed", "2"], "--seed: not for tal bench report"),
     (["bench", "report", "r.jsonl", "--engine", "ray"], "--engine: not for tal bench report"),
 ])
