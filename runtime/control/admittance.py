@@ -87,6 +87,11 @@ class AdmittanceGains:
     filter_weight: float = 0.25
     moment_ref_nm: float = 0.1          # descent halves at this moment (0.03 before the grasp could
                                         # pivot: the parts' own tilt then had to be turned out first)
+    # ... above this floor: what the low-passed moment at the tip reads with nothing to align,
+    # the sensor's noise (σ 0.5 counts) and drift (±1 count) on every channel carried to the tip
+    # (0.0056 N·m median, 0.0082 p99 in a free bore, the thesis cell at 74.2 Hz). Slowing for
+    # it cost 7 % of the speed over the whole bore (4.67 of 5 mm/s).
+    moment_floor_nm: float = 0.01
     # Feed-forward descent: the force loop's step g·ΔF is per cycle, so alone it
     # descends at g·F_d·rate (1.1 mm/s at the cell's 18.6 Hz). Below this share
     # of F_d the peg also moves down at the contact speed, fading from there to
@@ -210,7 +215,7 @@ class _Run:
         push = -w[2]
         w = self._filtered(w)
         m = float(np.hypot(w[3], w[4]))
-        v_down = g.contact_speed_mm_s / (1.0 + m / g.moment_ref_nm)
+        v_down = g.contact_speed_mm_s / (1.0 + max(0.0, m - g.moment_floor_nm) / g.moment_ref_nm)
         fade = (1.0 - g.feedforward_push_ratio) * f_d
         ff = v_down * dt * min(1.0, max(0.0, (f_d - push) / fade)) if fade > 0.0 else 0.0
         dz = -float(np.clip(max(self.gz * (f_d - push), ff), -g.back_speed_mm_s * dt, v_down * dt))
