@@ -215,3 +215,21 @@ def test_a_moment_about_the_axis_the_arm_cannot_turn_shifts_the_hand_to_pivot_th
     assert dxy.max() <= g.lateral_speed_mm_s / 240 + 1e-12       # the shift keeps to SPEED
     io6 = ScriptedIO(script)                               # a six-axis arm turns, it does not shift
     assert AdmittanceInsert().run(io6, P).ok and abs(io6.pose[1]) < 1e-9 and io6.pose[3] > 0.1
+
+
+@pytest.mark.parametrize("moment_nm, speed_share", [(0.006, 1.0), (0.01 + 0.1, 0.5)])
+def test_the_descent_slows_for_the_moment_above_the_sensors_floor_only(moment_nm, speed_share):
+    """A light push in the bore with the moment the sensor reads with nothing to align (its
+    noise and drift at the tip, under moment_floor_nm) descends at SPEED; a moment of
+    moment_ref_nm above the floor halves the descent."""
+    def bore(io):
+        if io.depth_mm() < 1.0:
+            return np.zeros(6)
+        return np.array([0.0, 0.0, -1.5, moment_nm, 0.0, 0.0])
+    io, r, samples = run(bore)
+    assert r.ok
+    phases = [s.phase for s in samples]
+    dz = -np.array(io.moves)[:, 2]
+    in_bore = [d for d, ph in zip(dz, phases) if ph == "compliant_insertion"]
+    assert len(in_bore) > 50
+    assert np.median(in_bore) == pytest.approx(speed_share * P.speed_mm_s / 240, rel=1e-6)

@@ -35,7 +35,8 @@ smaller than a cycle's step, so in the bore the lateral loop only unloads the
 walls; the chamfer (1 mm) is what it has to cross, at a few mm/s.  Whitney's
 two-point contact comes at l = (D - d)/θ (1.9 mm for 1°), so a 1° tilt must be
 aligned within about 2 mm of engagement: the descent slows while the moment
-is large (speed / (1 + |M|/M_ref)) so the tilt loop (up to 5 °/s) keeps ahead.
+is large (speed / (1 + |M|/M_ref), |M| above the sensor's own floor at the tip)
+so the tilt loop (up to 5 °/s) keeps ahead.
 
 The peg diameter and the chamfer come from the parameters' peg_d_mm and
 chamfer_mm when the plan carries them, else the thesis parts' (params.py).
