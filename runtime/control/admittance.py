@@ -111,7 +111,7 @@ class AdmittanceGains:
     relief_mm: float = 0.3
     # Reliefs without 0.5 mm of progress before "wedge"/"jam". A tilt near 2° (±2 mm / ±2°, in
     # the grasp) is turned out a little at each relief: 12 gave up on 6 of 62 such trials
-    # (commit 96d3685); the 5 of them re-run with 40 inserted, after 13-23. A true wedge costs
+    # (commit 96d3685); all 6 re-run with 40 inserted, after 13-29, in 19-39 s. A true wedge costs
     # ~0.4 s a relief at the cell's 18.6 Hz (the stall and the back-off), within the timeout.
     max_reliefs: int = 40
     face_depth_mm: float = 0.4          # a stall shallower than this is on the top face
