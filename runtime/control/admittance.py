@@ -35,7 +35,8 @@ smaller than a cycle's step, so in the bore the lateral loop only unloads the
 walls; the chamfer (1 mm) is what it has to cross, at a few mm/s.  Whitney's
 two-point contact comes at l = (D - d)/θ (1.9 mm for 1°), so a 1° tilt must be
 aligned within about 2 mm of engagement: the descent slows while the moment
-is large (speed / (1 + |M|/M_ref)) so the tilt loop (up to 5 °/s) keeps ahead.
+is large (speed / (1 + |M|/M_ref), |M| above the sensor's own floor at the tip)
+so the tilt loop (up to 5 °/s) keeps ahead.
 
 The peg diameter and the chamfer come from the parameters' peg_d_mm and
 chamfer_mm when the plan carries them, else the thesis parts' (params.py).
@@ -87,6 +88,11 @@ class AdmittanceGains:
     filter_weight: float = 0.25
     moment_ref_nm: float = 0.1          # descent halves at this moment (0.03 before the grasp could
                                         # pivot: the parts' own tilt then had to be turned out first)
+    # ... above this floor: what the low-passed moment at the tip reads with nothing to align,
+    # the sensor's noise (σ 0.5 counts) and drift (±1 count) on every channel carried to the tip
+    # (0.0056 N·m median, 0.0082 p99 in a free bore, the thesis cell at 74.2 Hz). Slowing for
+    # it cost 7 % of the speed over the whole bore (4.67 of 5 mm/s).
+    moment_floor_nm: float = 0.01
     # Feed-forward descent: the force loop's step g·ΔF is per cycle, so alone it
     # descends at g·F_d·rate (1.1 mm/s at the cell's 18.6 Hz). Below this share
     # of F_d the peg also moves down at the contact speed, fading from there to
@@ -103,7 +109,11 @@ class AdmittanceGains:
     stall_s: float = 0.3                # no progress this long at full push: stalled
     stall_mm: float = 0.05
     relief_mm: float = 0.3
-    max_reliefs: int = 12
+    # Reliefs without 0.5 mm of progress before "wedge"/"jam". A tilt near 2° (±2 mm / ±2°, in
+    # the grasp) is turned out a little at each relief: 12 gave up on 6 of 62 such trials
+    # (commit 96d3685); all 6 re-run with 40 inserted, after 13-29, in 19-39 s. A true wedge costs
+    # ~0.4 s a relief at the cell's 18.6 Hz (the stall and the back-off), within the timeout.
+    max_reliefs: int = 40
     face_depth_mm: float = 0.4          # a stall shallower than this is on the top face
                                         # (the cell's chamfers are 0.5-1 mm deep)
     search_force_ratio: float = 0.4     # push while searching, of F_d
@@ -210,7 +220,7 @@ class _Run:
         push = -w[2]
         w = self._filtered(w)
         m = float(np.hypot(w[3], w[4]))
-        v_down = g.contact_speed_mm_s / (1.0 + m / g.moment_ref_nm)
+        v_down = g.contact_speed_mm_s / (1.0 + max(0.0, m - g.moment_floor_nm) / g.moment_ref_nm)
         fade = (1.0 - g.feedforward_push_ratio) * f_d
         ff = v_down * dt * min(1.0, max(0.0, (f_d - push) / fade)) if fade > 0.0 else 0.0
         dz = -float(np.clip(max(self.gz * (f_d - push), ff), -g.back_speed_mm_s * dt, v_down * dt))
