@@ -284,6 +284,9 @@ class Defaults:
     on_failure: str = "stop"
     unload_time_s: float = 0.0
     setup_time_s: float = 0.0
+    # what an insertion that names no STRATEGY runs here ("": runtime.control's DEFAULT_STRATEGY):
+    # the strategy that fits the cell's arm and sensor (thesis_ur5e.toml says why its own)
+    strategy: str = ""
 
 
 @dataclass(frozen=True)
@@ -574,6 +577,9 @@ def parse_cell(data: dict, path: str, text: str = "") -> CellModel:
     on_flange = sensor is not None and sensor.on_flange
     T_S_B, T_C_B = r.guard(lambda: _frames(r, data, on_flange), (Frame(), Frame()))
     defaults = r.guard(lambda: _defaults(r, data), None)
+    robot_read = isinstance(data.get("robot"), dict) and data["robot"].get("kind") == robot_kind
+    if defaults is not None and defaults.strategy and robot_read:
+        r.guard(lambda: _strategy_fits(r, robot_kind, defaults.strategy), None)
     none: tuple[dict[str, Obj], dict[str, Side]] = ({}, {})
     objects, sides = r.guard(lambda: _objects(r, data), none)
     if on_flange:
@@ -749,7 +755,7 @@ def _defaults(r: _Reader, data: dict) -> Defaults:
     r.known(dt, "defaults", {"insertion_force", "speed", "guarded_speed", "timeout", "max_rep", "max_depth", "approach",
                              "angular_error", "press_force", "contact_force", "force_limit", "torque_limit",
                              "screw_torque", "weld_time", "crimp_time", "max_tries", "on_failure", "unload_time",
-                             "setup_time", "hold_travel"})
+                             "setup_time", "hold_travel", "strategy"})
 
     def n(key: str, quantity: str, default: float) -> float:
         return r.number(dt, key, "defaults", quantity, default)
@@ -778,7 +784,21 @@ def _defaults(r: _Reader, data: dict) -> Defaults:
         unload_time_s=n("unload_time", "time", 0.0),
         setup_time_s=n("setup_time", "time", 0.0),
         hold_travel_mm=n("hold_travel", "length", 1.0),
+        strategy=r.guard(lambda: _default_strategy(r, dt), ""),
     )
+
+
+def _default_strategy(r: _Reader, dt: dict) -> str:
+    from runtime.control import STRATEGIES
+    return r.string(dt, "strategy", "defaults", default="", choices=sorted(STRATEGIES))
+
+
+def _strategy_fits(r: _Reader, robot_kind: str, name: str) -> None:
+    from runtime.control import cannot_run
+    why = cannot_run(name, registry.robot_for(robot_kind))
+    if why:
+        r.problem("defaults.strategy", f"{why}; name one it can run (admittance or thesis: they pivot the part in the fingers "
+                                          "for the turn the arm cannot make), or leave strategy out")
 
 
 def _objects(r: _Reader, data: dict) -> tuple[dict[str, Obj], dict[str, Side]]:

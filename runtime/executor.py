@@ -132,7 +132,9 @@ class Executor:
         self.model = model
         self.cell = cell
         self.trace = trace or Trace(None)
-        self.default_strategy = (strategy or DEFAULT_STRATEGY).lower()
+        # --strategy, else the cell's [defaults] strategy, else the registry's default
+        self.default_strategy = (strategy if strategy not in (None, "", "auto")
+                                 else model.defaults.strategy or DEFAULT_STRATEGY).lower()
         self.grants: dict[str, np.ndarray] = {}
         self.on_cycle = on_cycle
         self.limits = Limits.of(model, cell.force_range_n, cell.torque_range_nm)   # CellError on NaN/inf

@@ -286,6 +286,13 @@ class Checker:
                 self.error(f"unknown strategy {val.name}", val.span, did_you_mean(val.name, STRATEGIES) or
                            f"strategies: {', '.join(STRATEGIES)}")
                 return None
+            from runtime.control import cannot_run    # not at import: the checker loads without numpy's control code
+            why = cannot_run(val.name, self.cell.robot) if val.name != "AUTO" else None
+            if why:
+                self.error(f"STRATEGY {val.name} cannot run on this cell: {why}", val.span,
+                           "write STRATEGY.EQ. ADMITTANCE or THESIS (they pivot the part in the fingers for "
+                           "the turn the arm cannot make), or leave STRATEGY out")
+                return None
             return val.name
         if val.number is None:
             self.error(f"{name} takes a number, not the name {val.name}", val.span,

@@ -167,6 +167,11 @@ def main(args) -> int:
         if args.rate is not None or args.ideal or args.ideal_sensor or args.rcc != "cell" or args.reduced:
             raise UsageError("--rate, --ideal, --reduced and --rcc apply to the sim cell; the quasi-static cell has its own fixed model")
         factory = bench.QuasiStaticTrialFactory()
+    from runtime.control import cannot_run
+    for n in names:
+        why = cannot_run(n, comp.cell.robot)
+        if why:
+            raise UsageError(f"--strategies {n}: {why}; bench admittance or thesis on this cell")
     total = args.trials * len(names)
     workers = min(args.workers, total)
     strategies = _strategies(names, comp.cell)

@@ -81,7 +81,8 @@ def add_backend_arguments(parser):
                              "as tal bench: 18.6 Hz for the thesis cell at 9600/9600 baud; the UR5e's 500 Hz); "
                              "IDEALISED when above what the lines allow; reported in the output and the trace")
     parser.add_argument("--strategy", metavar="NAME",
-                        help="force-control strategy for insertions that do not name one (thesis, admittance)")
+                        help="force-control strategy for insertions that do not name one (thesis, admittance, wrist; "
+                             "default: the cell model's [defaults] strategy, else admittance)")
 
 
 def make_backend(args, model):
@@ -90,6 +91,10 @@ def make_backend(args, model):
         from runtime.control import STRATEGIES
         if args.strategy.lower() not in STRATEGIES:
             raise UsageError(f"unknown strategy {args.strategy!r}; known: {', '.join(sorted(STRATEGIES))}")
+        from runtime.control import cannot_run
+        why = cannot_run(args.strategy, model.robot)
+        if why:
+            raise UsageError(f"--strategy {args.strategy}: {why}; give admittance or thesis on this cell")
     if args.backend != "serial" and (args.arm or args.sensor or args.presenter):
         raise UsageError("--arm, --sensor and --presenter are for --backend serial")
     if args.rate is not None and args.backend != "sim":

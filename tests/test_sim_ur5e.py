@@ -53,9 +53,12 @@ def test_the_executor_hands_the_backend_the_plans_full_pose():
 def test_thresholds_below_the_ur5e_sensors_noise_are_a_warning():
     """Whitney's moment thresholds for PEG3 (0.015 N·m) are under the UR5e sensor's 0.2 N·m of noise
     even as the host's mean of 25 readings (0.04 N·m), its force thresholds (2.07 N) are not (0.7 N);
-    under the FS6-120A's 0.1 N resolution they are fine."""
-    for cell, warned in (("thesis_ur5e", True), ("thesis", False)):
-        comp = compile_text(f'CELL "cells/{cell}.toml"\n{PEG3}\n', str(ROOT / "programs" / "x.tal"))
+    under the FS6-120A's 0.1 N resolution they are fine. The UR5e cell's own strategy (its [defaults]
+    strategy, wrist) takes its deadbands from the noise and uses none of them: no warning there."""
+    for cell, strategy, warned in (("thesis_ur5e", " STRATEGY.EQ. ADMITTANCE", True),
+                                   ("thesis_ur5e", " STRATEGY.EQ. THESIS", True),
+                                   ("thesis_ur5e", "", False), ("thesis", "", False)):
+        comp = compile_text(f'CELL "cells/{cell}.toml"\n{PEG3}{strategy}\n', str(ROOT / "programs" / "x.tal"))
         assert comp.ok
         noise = [d for d in comp.diagnostics if "below the ur5e-ft sensor's precision" in d.message]
         assert bool(noise) == warned, [d.message for d in comp.diagnostics]
@@ -120,8 +123,9 @@ def test_pressing_down_reads_negative_fz_at_the_flange_as_under_the_fixture(peg3
     sim.reset()
 
 
-def _plans_insertion(comp, backend, depth_mm):
-    """The plan's guarded contact and INSERT (to depth_mm), from PEG3 held 0.3 mm off the hole's axis."""
+def _plans_insertion(comp, backend, depth_mm, strategy=None):
+    """The plan's guarded contact and INSERT (to depth_mm), from PEG3 held 0.3 mm off the hole's axis;
+    by the cell's own strategy (its [defaults] strategy: wrist) unless `strategy` names one."""
     import dataclasses
     from runtime.sim import scenes
     sim = backend.sim
@@ -131,9 +135,9 @@ def _plans_insertion(comp, backend, depth_mm):
     mating = tuple(dataclasses.replace(p, depth_mm=depth_mm) if isinstance(p, P.Insert) else p
                    for p in step.primitives[i:] if isinstance(p, (P.MoveGuarded, P.Insert)))
     scenes.peg_over_hole(sim, "PEG3_SIDE1", "BLOCKS_SIDE4", height_mm=3.0, offset_mm=(0.3, 0.0))
-    r = Executor(comp.cell, backend).run_step(P.Step(step.line, step.source, mating))
+    r = Executor(comp.cell, backend, strategy=strategy).run_step(P.Step(step.line, step.source, mating))
     assert r.robstate == ASMFREE, (r.failure, r.detail)
-    assert r.depth_mm == pytest.approx(depth_mm, abs=0.05) and r.strategy == "admittance"
+    assert r.depth_mm == pytest.approx(depth_mm, abs=0.05) and r.strategy == (strategy or "wrist")
     assert sim.peg_depth_mm("PEG3_SIDE1", "BLOCKS_SIDE4") > depth_mm - 1.0       # really in the hole
     assert len(backend.snapshot()["joints_deg"]) == 6
     sim.reset()
@@ -150,5 +154,5 @@ def test_the_plans_insertion_runs_on_the_ur5e(peg3_ur5e):
 def test_the_ur5e_insertion_does_not_chatter_at_500_hz(peg3_ur5e):
     """The 500 Hz loop keeps the admittance gain per second of 240 Hz: with 240 Hz's gain per
     cycle the readings lag the command by more than a cycle, and this took 40 s and 22 N."""
-    r = _plans_insertion(*peg3_ur5e, depth_mm=20.0)
+    r = _plans_insertion(*peg3_ur5e, depth_mm=20.0, strategy="admittance")
     assert r.peak_force_n < 10.0 and r.time_s < 8.0            # 20 mm at 5 mm/s

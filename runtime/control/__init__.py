@@ -26,6 +26,23 @@ STRATEGIES = {
 DEFAULT_STRATEGY = "admittance"
 
 
+def resolve(name: str, cell_default: str = "") -> str:
+    """The registry name an insertion runs: its own STRATEGY, else ("auto") the cell model's
+    [defaults] strategy, else DEFAULT_STRATEGY."""
+    key = (name or "auto").lower()
+    return (cell_default or DEFAULT_STRATEGY).lower() if key == "auto" else key
+
+
+def cannot_run(name: str, robot) -> str | None:
+    """Why this arm cannot run the strategy (a sentence), or None when it can."""
+    need = getattr(STRATEGIES.get(name.lower()), "MIN_JOINTS", 0)
+    if robot.joint_count >= need:
+        return None
+    return (f"the {name.lower()} strategy turns the part about both axes of the hole, which takes "
+            f"{need} joints: the {robot.name} has {robot.joint_count}, so one of those turns is out of "
+            f"its reach (a 5-joint SIR-1 cannot turn the hand about its x axis)")
+
+
 def get_strategy(name: str):
     """A fresh strategy object by registry name ("auto" = the default)."""
     key = DEFAULT_STRATEGY if name == "auto" else name
@@ -36,6 +53,6 @@ def get_strategy(name: str):
                        f"known: {', '.join(sorted(STRATEGIES))}") from None
 
 
-__all__ = ["STRATEGIES", "DEFAULT_STRATEGY", "get_strategy", "MatingIO", "StaleSensorError",
+__all__ = ["STRATEGIES", "DEFAULT_STRATEGY", "get_strategy", "resolve", "cannot_run", "MatingIO", "StaleSensorError",
            "InsertParams", "MatingResult", "CycleSample", "FAILURES", "PHASES",
            "ThesisInsert", "AdmittanceInsert", "WristInsert"]

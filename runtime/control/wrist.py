@@ -86,6 +86,8 @@ class WristGains:
 class WristInsert:
     name = "wrist"
     PARAMS = WristGains
+    MIN_JOINTS = 6          # its turns are about both axes of the hole: a 5-joint arm lacks one
+    NOISE_AWARE = True      # its deadbands come from the sensor's noise, not the plan's Mx/My/Fx/Fy
 
     def __init__(self, gains: WristGains = WristGains()):
         self.g = gains
