@@ -37,6 +37,8 @@ from typing import Optional
 
 import numpy as np
 
+from runtime.host_filter import HOST_AVERAGE_S
+
 from .io import MatingIO
 from .params import check_params, geometry
 from .result import MatingResult, PhaseHook
@@ -49,15 +51,23 @@ class WristGains:
     # 3.5 N / 0.2 N·m over the √25 readings of the host's 50 ms mean.
     force_sigma_n: float = 0.7
     moment_sigma_nm: float = 0.04
-    # Lateral loop: velocity = gain × (force beyond the deadband), a gain per second. Against
-    # the arm's ~20 N/mm at the tip (AdmittanceGains.k_lateral_max_n_mm) and the ~50 ms the host's
-    # mean and this filter lag, g·k·lag = 2 mm/s/N × 20 N/mm × 0.05 s... is kept under 1 by the
-    # contact being softer than the arm (the chamfer's slope); measured stable on the cell.
-    lateral_gain_mm_s_n: float = 1.5
+    # Loop gains, derived at run time from the loop's lag and the stiffest contact: a velocity
+    # gain g (mm/s per N) against a stiffness k through a lag τ is well damped while g·k·τ stays
+    # at loop_margin. τ: half the host's mean (runtime.host_filter, 50 ms: its centroid), the
+    # filter below (lateral only) and one cycle. k: the arm at the tip, as AdmittanceGains has
+    # it (k_axial_max_n_mm, k_lateral_max_n_mm). On the UR5e (2 ms cycles): axial
+    # 0.5 / (50 N/mm × 27 ms) = 0.37 mm/s/N, lateral 0.5 / (20 N/mm × 47 ms) = 0.53 mm/s/N
+    # (1.0 and 1.5 before: g·k·τ of 1.35 and 1.4, the probe's push overshot by ~15 N).
+    loop_margin: float = 0.5
+    k_axial_max_n_mm: float = 50.0
+    k_lateral_max_n_mm: float = 20.0
     lateral_deadband_sigma: float = 2.0     # ×σ: noise alone crosses it 5 % of the time
     filter_s: float = 0.02                  # first-order filter on top of the host's mean
+    # On the chamfer the contact has no lateral stiffness (the push is force-tracked, and it
+    # sets the lateral force), so there the tip crosses at SPEED once the lateral force is
+    # chamfer_sigma σ past the deadband: the bore's gain would take ~1.4 s for its 1 mm.
+    chamfer_sigma: float = 2.0
     # Axial: the push tracked at Fz_th1 (the plan's FORCETHR), descent at SPEED below 3/4 of it.
-    axial_gain_mm_s_n: float = 1.0          # g·k with k ≤ 50 N/mm: 50 /s, a 20 ms time constant
     feedforward_push_ratio: float = 0.75
     contact_sigma: float = 4.0              # first contact: a push of 4σ (2.8 N)
     # A stall: the depth going on at less than half of SPEED over stall_s with the push at
@@ -65,13 +75,40 @@ class WristGains:
     # tilt is what holds it). 60 ms is the host's 50 ms mean and a margin: a stall shows within it.
     stall_s: float = 0.06
     stall_speed_ratio: float = 0.5
-    # The grasp's axial uncertainty (the cell's ±0.5 mm vision noise along the part): where the
-    # robot's depth is when the rim sits on the top face.
+    # Where a stall is, by the encoders' depth (the grasp is rigid, so it is the tip's depth
+    # plus the grasp's axial error): the grasp's axial uncertainty (the cell's ±0.5 mm vision
+    # noise along the part) and the rim's height over the tip, r·sin θ at the largest tilt
+    # expected (the cell's 1° about each axis, √2 across both, and a margin: 1.5°). The rim may
+    # be on the top face below grasp_axial + r·sin θ (0.83 mm for PEG3), on the chamfer below
+    # chamfer + that (1.83 mm); deeper both rims are in the bore, where a stall is two-point
+    # contact (Whitney's l = (D − d)/θ past the chamfer's foot: 1.3 mm at 1.5° for C = 0.001).
     grasp_axial_mm: float = 0.5
+    tilt_bound_deg: float = 1.5
+    # A stall on the chamfer is first the tip not yet centred: keep centring. One that stays
+    # (max_chamfer_stalls) is the tilted peg's lower rim at the wall, its upper rim on the
+    # chamfer: the tip then stands r·sin θ past the foot, which the grasp's ±0.5 mm hides
+    # (±2.3° for PEG3), and Whitney's l, under 1 mm, said 2.5°, past the tilt, and the turn
+    # jammed it (the 48 N stops of f008de0). So the probe's couple gives the direction and the
+    # turn is chamfer_turn_deg, half the tilt bound: what is left (≤ 0.75°) stalls deeper, in
+    # the bore, where l gives it.
+    max_chamfer_stalls: int = 2
+    chamfer_turn_deg: float = 0.75
+    # A stall again within repeat_mm of the last one after a turn: what is left of the tilt is
+    # less than that turn (or the couple's direction was off by noise), so the turn halves, as
+    # a bisection does; Whitney's l alone said the same ~0.6° each time and the peg rocked
+    # ±0.6° about y for 10 probes (measured: a draw of 0.7°, -0.6°).
+    repeat_mm: float = 0.5
     # The probe of a stall: the push raised to probe_push_n (inside the 48 N limit with the
-    # approach's overshoot; the couple grows with it) and the tip moment averaged over probe_s.
+    # approach's overshoot; the couple grows with it) and the tip moment averaged long enough
+    # that its direction is off by direction_error_deg (1σ) or less for a couple of
+    # couple_ref_nm (0.1-0.2 N·m measured at 25-30 N): the tip moment's noise per host mean is
+    # the sensor's moment and its force on the lever to the tip (a flange sensor: 0.04 N·m and
+    # 0.7 N × 0.18 m, 0.13 N·m), so the probe averages (0.13 / (0.15 · tan 15°))² = 11 host
+    # means, 0.55 s on the UR5e (0.4 s before: 8, a direction off by ~20° 1σ; a draw of 0.7°,
+    # -0.6° took a +0.46° turn about y with y aligned and wedged).
     probe_push_n: float = 30.0
-    probe_s: float = 0.4
+    couple_ref_nm: float = 0.15
+    direction_error_deg: float = 15.0
     turn_speed_deg_s: float = 20.0          # about the tip: the flange moves 180 mm × 0.35 rad/s
     max_turn_deg: float = 2.5               # never more than the largest tilt the bench draws, ×√2, and some
     max_probes: int = 10
@@ -110,10 +147,22 @@ class _Run:
         self.f_d = p.fz_th1_n
         self.clearance = geometry(p, "hole_d_mm") - geometry(p, "peg_d_mm")
         self.foot_mm = geometry(p, "chamfer_mm")
-        # the rim on the top face stalls at a robot depth of 0 ± the grasp's axial error, and
-        # the push over the arm's axial stiffness (8 N / 15-50 N/mm) ahead of the tip
-        self.face_mm = g.grasp_axial_mm + self.f_d / 15.0
+        rim = geometry(p, "peg_d_mm") / 2 * math.sin(math.radians(g.tilt_bound_deg))
+        self.face_mm = g.grasp_axial_mm + rim              # the rim may be on the top face below this
+        self.entrance_mm = self.foot_mm + self.face_mm     # ... on the chamfer below this
+        lag_s = HOST_AVERAGE_S / 2 + self.dt               # see loop_margin
+        self.g_axial = g.loop_margin / (g.k_axial_max_n_mm * lag_s)
+        self.g_lateral = g.loop_margin / (g.k_lateral_max_n_mm * (lag_s + g.filter_s))
+        self.g_chamfer = self.v / (g.chamfer_sigma * g.force_sigma_n)
+        self.chamfer_stalls = 0
+        self.last_stall_mm, self.last_turn_deg = -math.inf, g.max_turn_deg   # the last probe's (see repeat_mm)
         self.alpha = min(1.0, self.dt / g.filter_s)
+        io = sup.io
+        lever_m = (float(np.linalg.norm(np.asarray(io.T_P_W)[:3, 3])) / 1000.0
+                   if getattr(io, "sensor_on_flange", False) and hasattr(io, "T_P_W") else 0.0)
+        tip_sigma = math.hypot(g.moment_sigma_nm, lever_m * g.force_sigma_n)
+        means = (tip_sigma / (g.couple_ref_nm * math.tan(math.radians(g.direction_error_deg)))) ** 2
+        self.probe_s = max(means, 1.0) * HOST_AVERAGE_S
         self.wf: Optional[np.ndarray] = None
         self.stall_n = max(2, int(round(g.stall_s / self.dt)))
         self.history: deque = deque(maxlen=self.stall_n)
@@ -147,6 +196,9 @@ class _Run:
                 self.history.clear()
                 if depth < self.face_mm:
                     self._search(w)
+                elif depth < self.entrance_mm and self.chamfer_stalls < g.max_chamfer_stalls:
+                    self.chamfer_stalls += 1          # on the chamfer: centring goes on
+                    sup.count("lateral")
                 else:
                     self._probe_and_turn(depth)
                 continue
@@ -158,19 +210,20 @@ class _Run:
         push = -w[2]
         fade = (1.0 - g.feedforward_push_ratio) * f_d
         ff = self.v * dt * min(1.0, max(0.0, (f_d - push) / fade)) if fade > 0.0 else 0.0
-        dz = -float(np.clip(max(g.axial_gain_mm_s_n * dt * (f_d - push), ff), -self.v * dt, self.v * dt))
+        dz = -float(np.clip(max(self.g_axial * dt * (f_d - push), ff), -self.v * dt, self.v * dt))
         dz = max(dz, -(self.p.depth_mm - depth))
-        dx, dy = self._lateral(wf, deadband)
+        dx, dy = self._lateral(wf, depth, deadband)
         self.sup.move(float(dx), float(dy), dz)
 
-    def _lateral(self, wf, deadband: bool = True) -> np.ndarray:
+    def _lateral(self, wf, depth: float, deadband: bool = True) -> np.ndarray:
         g, dt = self.g, self.dt
         f = -wf[:2]                                       # the lateral force on the peg
         n = float(np.hypot(*f))
         band = g.lateral_deadband_sigma * g.force_sigma_n if deadband else 0.0
         if n <= band or n == 0.0:
             return np.zeros(2)
-        dxy = g.lateral_gain_mm_s_n * dt * f * ((n - band) / n)
+        gain = self.g_chamfer if depth < self.entrance_mm and deadband else self.g_lateral
+        dxy = gain * dt * f * ((n - band) / n)
         step = float(np.hypot(*dxy))
         cap = self.v * dt
         return dxy * (cap / step) if step > cap else dxy
@@ -186,8 +239,8 @@ class _Run:
     def _probe(self, depth: float) -> Optional[np.ndarray]:
         """Push at probe_push_n, keep centring with no deadband (so the arm's own lateral
         reaction to the push is nulled: it would read as a moment L·F), and average the tip
-        moment over probe_s: its 0.13 N·m 1σ per host mean (the force's 0.7 N on the 180 mm lever)
-        over the ~6 independent host means of 0.3 s is ~0.05 N·m, against a couple of
+        moment over probe_s (see direction_error_deg): its 0.13 N·m 1σ per host mean (the force's
+        0.7 N on the 180 mm lever) over 11 independent host means is ~0.04 N·m, against a couple of
         0.1-0.2 N·m at 20-30 N in two-point contact and the rim's 0.25 N·m on the top face.
         None when the peg reached the depth meanwhile."""
         sup, g = self.sup, self.g
@@ -205,7 +258,7 @@ class _Run:
                 m_sum += w[3:5]
                 n += 1
 
-                if sup.elapsed() - t0 >= g.probe_s:
+                if sup.elapsed() - t0 >= self.probe_s:
                     return m_sum / n
             self._comply(w, wf, d, g.probe_push_n, deadband=False)
 
@@ -220,9 +273,15 @@ class _Run:
             self.probes += 1
             sup.count("angular")
             m = float(np.hypot(*mean))
-            # Whitney: two-point contact at l = (D − d)/θ past the bore's top, l as the robot counts it.
-            l_mm = max(depth - self.foot_mm, self.clearance / math.radians(g.max_turn_deg))
-            theta = min(math.degrees(self.clearance / l_mm), g.max_turn_deg)
+            if depth < self.entrance_mm:                  # on the chamfer (see max_chamfer_stalls)
+                theta = g.chamfer_turn_deg
+            else:
+                # Whitney: two-point contact at l = (D − d)/θ past the bore's top, l as the robot counts it.
+                l_mm = max(depth - self.foot_mm, self.clearance / math.radians(g.max_turn_deg))
+                theta = min(math.degrees(self.clearance / l_mm), g.max_turn_deg)
+            if depth - self.last_stall_mm < g.repeat_mm:
+                theta = min(theta, self.last_turn_deg / 2)
+            self.last_stall_mm, self.last_turn_deg = depth, theta
             turn = -theta * mean / max(m, 1e-12)          # back along the couple (it points along the tilt)
             self.turned += turn
             sup.ramp(drx=float(turn[0]), dry=float(turn[1]), speed_mm_s=self.v,
@@ -258,7 +317,7 @@ class _Run:
             d = sup.depth()
             if d > start + g.search_drop_mm or d >= self.p.depth_mm:
                 break
-            dz = -float(np.clip(g.axial_gain_mm_s_n * dt * (f_s + w[2]), -self.v * dt, self.v * dt))
+            dz = -float(np.clip(self.g_axial * dt * (f_s + w[2]), -self.v * dt, self.v * dt))
             sup.move(-u[0] * step, -u[1] * step, dz)
             moved += step
         sup.set_phase("compliant_insertion")
