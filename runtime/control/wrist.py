@@ -93,11 +93,6 @@ class WristGains:
     # the bore, where l gives it.
     max_chamfer_stalls: int = 2
     chamfer_turn_deg: float = 0.75
-    # A stall again within repeat_mm of the last one after a turn: what is left of the tilt is
-    # less than that turn (or the couple's direction was off by noise), so the turn halves, as
-    # a bisection does; Whitney's l alone said the same ~0.6° each time and the peg rocked
-    # ±0.6° about y for 10 probes (measured: a draw of 0.7°, -0.6°).
-    repeat_mm: float = 0.5
     # The probe of a stall: the push raised to probe_push_n (inside the 48 N limit with the
     # approach's overshoot; the couple grows with it) and the tip moment averaged long enough
     # that its direction is off by direction_error_deg (1σ) or less for a couple of
@@ -155,7 +150,6 @@ class _Run:
         self.g_lateral = g.loop_margin / (g.k_lateral_max_n_mm * (lag_s + g.filter_s))
         self.g_chamfer = self.v / (g.chamfer_sigma * g.force_sigma_n)
         self.chamfer_stalls = 0
-        self.last_stall_mm, self.last_turn_deg = -math.inf, g.max_turn_deg   # the last probe's (see repeat_mm)
         self.alpha = min(1.0, self.dt / g.filter_s)
         io = sup.io
         lever_m = (float(np.linalg.norm(np.asarray(io.T_P_W)[:3, 3])) / 1000.0
@@ -279,9 +273,6 @@ class _Run:
                 # Whitney: two-point contact at l = (D − d)/θ past the bore's top, l as the robot counts it.
                 l_mm = max(depth - self.foot_mm, self.clearance / math.radians(g.max_turn_deg))
                 theta = min(math.degrees(self.clearance / l_mm), g.max_turn_deg)
-            if depth - self.last_stall_mm < g.repeat_mm:
-                theta = min(theta, self.last_turn_deg / 2)
-            self.last_stall_mm, self.last_turn_deg = depth, theta
             turn = -theta * mean / max(m, 1e-12)          # back along the couple (it points along the tilt)
             self.turned += turn
             sup.ramp(drx=float(turn[0]), dry=float(turn[1]), speed_mm_s=self.v,
