@@ -49,10 +49,8 @@ from typing import Optional
 
 import numpy as np
 
-from .io import MatingIO
-from .params import check_params, geometry
-from .result import MatingResult, PhaseHook
-from .supervisor import Abort, Supervisor
+from .params import geometry
+from .supervisor import Abort, SupervisedStrategy, Supervisor
 from .yaw import YawRule
 
 
@@ -124,17 +122,15 @@ class AdmittanceGains:
                                         # (both on the face share it: lever ~0; one alone: ~s)
 
 
-class AdmittanceInsert:
+class AdmittanceInsert(SupervisedStrategy):
     name = "admittance"
     PARAMS = AdmittanceGains           # what a [strategies.admittance] table may set (strategy_params.py)
 
     def __init__(self, gains: AdmittanceGains = AdmittanceGains()):
         self.g = gains
 
-    def run(self, io: MatingIO, params, hook: Optional[PhaseHook] = None) -> MatingResult:
-        check_params(params)
-        sup = Supervisor(io, params, hook)
-        return sup.run(lambda: _Run(sup, params, self.g).insert())
+    def _insert(self, sup: Supervisor, p) -> str:
+        return _Run(sup, p, self.g).insert()
 
 
 class _Run:

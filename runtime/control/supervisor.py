@@ -13,6 +13,7 @@ from typing import Callable, Optional, cast
 import numpy as np
 
 from .io import MatingIO, TwistingIO
+from .params import check_params
 from .result import Corrections, CycleSample, MatingResult, PhaseHook, PhaseSpan
 
 
@@ -147,3 +148,20 @@ class Supervisor:
             self.hook(CycleSample(self.elapsed(), tuple(float(v) for v in w),
                                   self.depth(), "done"))
         return self.result(None, detail)
+
+
+class SupervisedStrategy:
+    """What every strategy's run() is: the plan's parameters checked, a Supervisor for this
+    attempt, and the strategy's own body (`_insert`), whose Abort ends it with a failure kind.
+    A subclass keeps its own constructor (what the registry and [strategies.NAME] tables call
+    with its PARAMS)."""
+    name = ""
+
+    def run(self, io: MatingIO, params, hook: Optional[PhaseHook] = None) -> MatingResult:
+        check_params(params)
+        sup = Supervisor(io, params, hook)
+        return sup.run(lambda: self._insert(sup, params))
+
+    def _insert(self, sup: "Supervisor", p) -> str:
+        """Insert; return the success detail or raise Abort."""
+        raise NotImplementedError

@@ -59,12 +59,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
-from .io import MatingIO
-from .params import check_params
-from .result import MatingResult, PhaseHook
-from .supervisor import Abort, Supervisor
+from .supervisor import Abort, SupervisedStrategy, Supervisor
 from .yaw import YawRule
 
 
@@ -93,17 +89,12 @@ def _beyond(value: float, threshold: float) -> int:
     return 0
 
 
-class ThesisInsert:
+class ThesisInsert(SupervisedStrategy):
     name = "thesis"
     PARAMS = FineMotion                # what a [strategies.thesis] table may set (strategy_params.py)
 
     def __init__(self, steps: FineMotion = FineMotion()):
         self.steps = steps
-
-    def run(self, io: MatingIO, params, hook: Optional[PhaseHook] = None) -> MatingResult:
-        check_params(params)
-        sup = Supervisor(io, params, hook)
-        return sup.run(lambda: self._insert(sup, params))
 
     def _insert(self, sup: Supervisor, p) -> str:
         st = self.steps

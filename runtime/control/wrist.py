@@ -39,10 +39,8 @@ import numpy as np
 
 from runtime.host_filter import HOST_AVERAGE_S
 
-from .io import MatingIO
-from .params import check_params, geometry
-from .result import MatingResult, PhaseHook
-from .supervisor import Abort, Supervisor
+from .params import geometry
+from .supervisor import Abort, SupervisedStrategy, Supervisor
 
 
 @dataclass(frozen=True)
@@ -115,7 +113,7 @@ class WristGains:
     max_searches: int = 3
 
 
-class WristInsert:
+class WristInsert(SupervisedStrategy):
     name = "wrist"
     PARAMS = WristGains
     MIN_JOINTS = 6          # its turns are about both axes of the hole: a 5-joint arm lacks one
@@ -124,10 +122,8 @@ class WristInsert:
     def __init__(self, gains: WristGains = WristGains()):
         self.g = gains
 
-    def run(self, io: MatingIO, params, hook: Optional[PhaseHook] = None) -> MatingResult:
-        check_params(params)
-        sup = Supervisor(io, params, hook)
-        return sup.run(lambda: _Run(sup, params, self.g).insert())
+    def _insert(self, sup: Supervisor, p) -> str:
+        return _Run(sup, p, self.g).insert()
 
 
 class _Run:
