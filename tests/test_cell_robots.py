@@ -170,7 +170,9 @@ def test_the_serial_backend_refuses_an_arm_or_sensor_it_has_no_driver_for(tmp_pa
     with pytest.raises(CellError, match="no driver for the cell's robot, the UR5e .kind 'ur5e'.: only the SIR-1"):
         SerialBackend(ur5e, "/nonexistent/arm", "/nonexistent/sensor")          # refused before any line opens
     # a SIR-1 with the UR5e's sensor plate under the fixture: the arm has a driver, the sensor none
+    # (and not the UR5e cell's default strategy, wrist, which a 5-joint arm cannot run)
     ur5e_ft = load_cell(_with(tmp_path, UR5E.replace('kind = "ur5e"', 'kind = "sir1"')
+                              .replace('strategy = "wrist"', '')
                               .replace('mount = "flange"', 'mount = "fixture"')
                               .replace("T_C_B = {", "T_S_B = { xyz = [-500.0, 0.0, 20.0] }\nT_C_B = {"), "ft.toml"))
     assert (ur5e_ft.sensor.kind, ur5e_ft.sensor.mount) == ("ur5e-ft", "fixture")
