@@ -133,8 +133,8 @@ class Executor:
         self.cell = cell
         self.trace = trace or Trace(None)
         # --strategy, else the cell's [defaults] strategy, else the registry's default
-        self.default_strategy = (strategy if strategy not in (None, "", "auto")
-                                 else model.defaults.strategy or DEFAULT_STRATEGY).lower()
+        self._asked = strategy.lower() if strategy not in (None, "", "auto") else None
+        self.default_strategy = self._asked or (model.defaults.strategy or DEFAULT_STRATEGY).lower()
         self.grants: dict[str, np.ndarray] = {}
         self.on_cycle = on_cycle
         self.limits = Limits.of(model, cell.force_range_n, cell.torque_range_nm)   # CellError on NaN/inf
@@ -533,9 +533,10 @@ class Executor:
         return False
 
     def _insert(self, prim: P.Insert, r: StepResult, nxt: P.Primitive | None = None) -> None:
-        from runtime.control import DEFAULT_STRATEGY, get_strategy   # not needed to compile or check a program
+        from runtime.control import DEFAULT_STRATEGY, get_strategy, resolve   # not needed to compile or check a program
         from runtime.control.strategy_params import THRESHOLDS, configured
-        name = prim.strategy if prim.strategy not in ("", "auto") else self.default_strategy
+        name = (prim.strategy if prim.strategy not in ("", "auto")
+                else self._asked or resolve("auto", self.model.defaults.strategy, prim.pins))
         # the cell model's [strategies.NAME] table: the strategy's parameters, thresholds in place of the plan's
         table = dict(getattr(self.model, "strategies", {}).get(DEFAULT_STRATEGY if name == "auto" else name, {}))
         strategy = configured(DEFAULT_STRATEGY if name == "auto" else name, table) if table else get_strategy(name)

@@ -145,7 +145,7 @@ def _below_noise(cell: CellModel, step: P.Step, task: Task) -> list[Diagnostic]:
     for prim in step.primitives:
         if type(prim) is not P.Insert:
             continue
-        if getattr(STRATEGIES.get(resolve(prim.strategy, cell.defaults.strategy)), "NOISE_AWARE", False):
+        if getattr(STRATEGIES.get(resolve(prim.strategy, cell.defaults.strategy, prim.pins)), "NOISE_AWARE", False):
             continue                      # its deadbands come from this noise, not from these thresholds
         low = [f"{name} {value:g} {unit}" for name, value, unit, sigma in (
             ("Fz_th2", prim.fz_th2_n, "N", sf),

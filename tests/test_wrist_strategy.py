@@ -50,6 +50,7 @@ def test_the_ur5e_cell_runs_it_where_an_insertion_names_no_strategy():
     assert ur5e.defaults.strategy == "wrist" and sir1.defaults.strategy == ""
     assert resolve("auto", ur5e.defaults.strategy) == "wrist" and resolve("auto", "") == "admittance"
     assert resolve("thesis", "wrist") == "thesis"
+    assert resolve("auto", "wrist", pins=2) == "admittance"      # it has no turn about the hole's axis
     assert Executor(ur5e, FakeBackend(ur5e)).default_strategy == "wrist"
     assert Executor(ur5e, FakeBackend(ur5e), strategy="thesis").default_strategy == "thesis"
     assert Executor(sir1, FakeBackend(sir1)).default_strategy == "admittance"

@@ -26,11 +26,17 @@ STRATEGIES = {
 DEFAULT_STRATEGY = "admittance"
 
 
-def resolve(name: str, cell_default: str = "") -> str:
+def resolve(name: str, cell_default: str = "", pins: int = 1) -> str:
     """The registry name an insertion runs: its own STRATEGY, else ("auto") the cell model's
-    [defaults] strategy, else DEFAULT_STRATEGY."""
+    [defaults] strategy, else DEFAULT_STRATEGY; a pin pattern (pins > 1) runs the cell's only
+    when it turns about the hole's axis (PIN_PATTERNS), else DEFAULT_STRATEGY (the yaw rule)."""
     key = (name or "auto").lower()
-    return (cell_default or DEFAULT_STRATEGY).lower() if key == "auto" else key
+    if key != "auto":
+        return key
+    key = (cell_default or DEFAULT_STRATEGY).lower()
+    if pins > 1 and not getattr(STRATEGIES.get(key), "PIN_PATTERNS", True):
+        return DEFAULT_STRATEGY
+    return key
 
 
 def cannot_run(name: str, robot) -> str | None:

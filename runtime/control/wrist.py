@@ -8,15 +8,17 @@ the sensor, is the flange's moment less that lever times the force: the force's 
 turn on every cycle. This strategy never turns on one cycle's moment. What it uses:
 
 * lateral forces (0.7 N 1σ) against the chamfer's push, several newtons: the tip follows them
-  into the bore, the admittance's lateral rule at a gain per second (the 500 Hz loop);
+  into the bore, at a gain per second from the loop's lag and the arm's stiffness (WristGains
+  .loop_margin), and at SPEED on the chamfer, which has no lateral stiffness;
 * the depth, from the encoders (no noise): a tilted peg in the bore stalls in two-point
   contact where Whitney's l = (D − d)/θ puts it, so the stall's depth past the chamfer's foot
   says how large the tilt is;
 * the tip moment while the peg stands stalled, pushed harder, with the lateral force nulled
   (no deadband: the arm's own lateral reaction to the push would read as a moment): the two
   contacts' couple, which points along the tilt (measured on the simulated cell: about x for a
-  tilt about x, about y for y, 0.1-0.2 N·m at 25 N), averaged over 0.4 s, ~8 independent host
-  means: 0.13/√8 ≈ 0.05 N·m. (The moment about the sensor's origin has less noise, 0.04 N·m, but
+  tilt about x, about y for y, 0.1-0.2 N·m at 25 N, though in two-point contact its direction
+  was seen up to ~90° off the true tilt), averaged over 11 independent host means (0.55 s):
+  0.13/√11 ≈ 0.04 N·m. (The moment about the sensor's origin has less noise, 0.04 N·m, but
   carries the lever times whatever lateral force is left: 0.25 N·m for 1.4 N, measured.)
 * the wrist: the six joints turn the peg about its tip about both axes of the hole, so the
   correction is one turn by the estimated tilt, back along that couple.
@@ -24,8 +26,9 @@ turn on every cycle. This strategy never turns on one cycle's moment. What it us
 Phases: approach at SPEED; chamfer and bore with the lateral loop and a push tracked at
 Fz_th1 (feed-forward descent at SPEED below 3/4 of it, as the admittance strategy); a stall
 on the top face (the rim outside the chamfer) slides towards the hole, the way the rim's
-moment about the axis points; a stall in the bore is probed (push raised, couple averaged) and
-turned out. The probe repeats deeper with what is left of the tilt; too many without progress
+moment about the axis points; a stall on the chamfer (by its depth: WristGains.tilt_bound_deg)
+is centred on, then probed and turned by half the tilt bound; a stall in the bore is probed
+(push raised, couple averaged) and turned out by Whitney's tilt. The probe repeats deeper with what is left of the tilt; too many without progress
 is "wedge". No motion in contact is faster than the plan's SPEED (rotations are about the tip).
 """
 from __future__ import annotations
@@ -118,6 +121,7 @@ class WristInsert(SupervisedStrategy):
     PARAMS = WristGains
     MIN_JOINTS = 6          # its turns are about both axes of the hole: a 5-joint arm lacks one
     NOISE_AWARE = True      # its deadbands come from the sensor's noise, not the plan's Mx/My/Fx/Fy
+    PIN_PATTERNS = False    # no turn about the hole's axis (yaw.py): a cell's default sends pins elsewhere
 
     def __init__(self, gains: WristGains = WristGains()):
         self.g = gains
