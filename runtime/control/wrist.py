@@ -28,8 +28,9 @@ Fz_th1 (feed-forward descent at SPEED below 3/4 of it, as the admittance strateg
 on the top face (the rim outside the chamfer) slides towards the hole, the way the rim's
 moment about the axis points; a stall on the chamfer (by its depth: WristGains.tilt_bound_deg)
 is centred on, then probed and turned by half the tilt bound; a stall in the bore is probed
-(push raised, couple averaged) and turned out by Whitney's tilt. The probe repeats deeper with what is left of the tilt; too many without progress
-is "wedge". No motion in contact is faster than the plan's SPEED (rotations are about the tip).
+(push raised, couple averaged) and turned out by Whitney's tilt. The probe repeats deeper
+with what is left of the tilt; too many without progress is "wedge". No motion in contact is
+faster than the plan's SPEED (rotations are about the tip).
 """
 from __future__ import annotations
 
