@@ -16,6 +16,14 @@ def host_average(sensor) -> int:
     return max(1, round(HOST_AVERAGE_S * sensor.rate_hz))
 
 
+def reading_lag_s(sensor) -> float:
+    """How far the reading the host acts on lags the load (s): the mean of host_average readings is
+    centred (n − 1)/2 periods back, and a reading is held one period until the next. The FS6-120A at
+    240 Hz: 4.2 ms; the UR5e's 50 ms mean at 500 Hz: 26 ms, 13 cycles of its 2 ms loop."""
+    period = 1.0 / sensor.rate_hz
+    return (host_average(sensor) - 1) / 2 * period + period
+
+
 def reading_sigma(sensor) -> tuple[float, float] | None:
     """The 1σ noise of a reading as the host uses it (N, N·m): the datasheet's precision per
     reading over √(the readings averaged); None for a sensor the cell model gives no precision."""

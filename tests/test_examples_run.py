@@ -28,9 +28,6 @@ KNOWN_FAILING = {
     # PEG1 into BLOCKS_SIDE5 (line 8) jams at 2.75 mm (|Fxy| 15.3 N); the same trace with the links
     # visual only, so not the shapes; the pull-out then reached 48.2 N (a traceback before 33451b6)
     ("demo", "ur5e"): "MATFAIL jam at line 8 (PEG1 into BLOCKS_SIDE5)",
-    # seen on the merged main and on both branches it came from (so before this stop's changes): the
-    # guarded approach's reading goes past the UR5e sensor's range, peak 26.7 N / 1.797 N·m in the cycles
-    ("screw", "ur5e"): "MATFAIL force_limit at line 3: the UR5e sensor reads beyond its range",
 }
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 

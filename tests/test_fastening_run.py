@@ -154,17 +154,21 @@ def test_screw_at_the_paced_rate_stops_within_one_percent_of_torqthr(tmp_path):
     assert 0.8 <= torques[-1] <= max(torques) <= 0.8 * 1.01 + 0.002         # + the sensor's resolution
 
 
-def test_a_bolt_held_high_in_the_fingers_seats_deep_by_the_encoders(tmp_path):
-    # held 0.6 mm higher than believed (the thesis cell's grasp error is ±0.5 mm along the axis): the head
-    # seats, but the encoders' depth there is as much past DEPTH, beyond the ±0.5 mm window
+def test_a_bolt_held_high_in_the_fingers_tightens_with_its_depth_counted_from_the_catch(tmp_path):
+    # held 0.6 mm higher than believed (beyond the thesis cell's ±0.5 mm grasp error along the axis): a good
+    # joint, the head seated and tightened, whose encoders' depth is as much past DEPTH, beyond the ±0.5 mm
+    # window: the window about the encoders' depth called it seated_deep (bench trials 1, 3, 11 at seed 1,
+    # held 0.48-0.49 mm high, read 30.65 mm). Counted from where the thread caught, the grasp's error is out.
     run = run_task(tmp_path, "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 3 mm",
                    ["BOLT"], plan_cell=cell_with(tmp_path, SHORT_BOLT), axial_mm=-0.6, cycle_s=_paced_s())
     r = run.result
-    assert (r.robstate, r.failure) == ("MATFAIL", "seated_deep"), r.detail
-    assert "held higher in the fingers" in r.detail
+    assert r.ok, r.detail
+    assert run.realised["axial_mm"] == pytest.approx(-0.6, abs=0.02)
     assert run.cycles("screw")[-1]["model"]["advance_mm"] == pytest.approx(3.0, abs=0.05)    # the head seated
-    assert run.realised["axial_mm"] == pytest.approx(-0.6, abs=0.02) and r.depth_mm > 3.5
-    _safe(run)
+    done = run.events("tightened")[0]
+    assert done["encoders_mm"] > 3.5                                  # the old window's reading
+    assert done["mouth_mm"] == pytest.approx(0.6, abs=0.05)           # the catch, where the grasp put it
+    assert r.depth_mm == pytest.approx(3.0, abs=0.3)
 
 
 @pytest.mark.parametrize("length,kind", [("2.0", "seated_high"), ("3.8", "seated_deep")])

@@ -15,7 +15,8 @@ from runtime import plan as P
 from runtime.cellmodel import load_cell
 from runtime.sim.contacts.snap import snap_from_cell
 from tal.compiler import compile_text
-from tests.fastening_util import ROOT, THESIS, run_task
+from runtime.fastening_task import run_fastening
+from tests.fastening_util import ROOT, THESIS, plan_task, run_task
 
 UR5E = ROOT / "programs" / "cells" / "thesis_ur5e.toml"
 SCREW = "SCREW BOLT BOLT_SIDE1 FIT BLOCKS_SIDE6 GUARDED TORQTHR.EQ. 0.8 Nm DEPTH.EQ. 30 mm\n"
@@ -80,3 +81,29 @@ def test_push_twist_locks_with_thresholds_above_the_noise(tmp_path):
     assert run.result.ok, run.result.detail
     assert run.cycles()[-1]["model"]["locked"]
     assert run.events("locked")[0]["pull_n"] >= 5.0          # held against the pull check
+
+
+def _short_bolt_ur5e(tmp_path):
+    text = UR5E.read_text()
+    assert "thread_length = 30.0" in text
+    path = tmp_path / "ur5e.toml"
+    path.write_text(text.replace("thread_length = 30.0", "thread_length = 3.0"))
+    return load_cell(str(path))
+
+
+def test_screw_on_the_ur5e_holds_its_push_through_the_sensors_lag_and_noise(tmp_path):
+    # the UR5e's host reads the mean of 25 readings (26 ms behind, 13 of its 2 ms cycles): the feed's gain
+    # per cycle, tuned where the reading is one cycle old, rang there (the bolt lifted 1 mm off the mouth
+    # and came back at 75 mm/s: 125 N, beyond the sensor's 50 N range); and its 0.04 N·m noise (σ) took
+    # the slip rule's 0.08 N·m plateau before the thread caught: grasp_slip with the grasp's inf N·m
+    cell = _short_bolt_ur5e(tmp_path)
+    _, step, sides = plan_task(tmp_path, SCREW.replace("30 mm", "3 mm").strip(), cell)
+    run = run_fastening(cell, step, sides, ["BOLT"], tmp_path / "trace.jsonl", sensor_noise_counts=1.0)
+    assert run.result.ok, run.result.detail
+    screw = run.cycles("screw")
+    assert screw[-1]["model"]["advance_mm"] == pytest.approx(3.0, abs=0.05)       # the head seated
+    starts = [e["t"] for e in run.events("stroke")]      # each stroke's push builds again from the regrasp
+    push = [c["axial_n"] for c in screw if c["model"]["engaged"] and all(not 0 <= c["t"] - t < 0.1 for t in starts)]
+    # F_d = 15 N (the contact force) ± 5 N: the reading's σ of 0.7 N and the feed's lag (it rang 0.5-25 N)
+    assert 10.0 < min(push) and max(push) < 20.0, (min(push), max(push))
+    assert 0.8 <= screw[-1]["axis_torque_nm"] <= 0.8 + 3 * 0.04

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from runtime.executor import MATFAIL, _TaskFailed
+from runtime.host_filter import reading_lag_s
 
 if TYPE_CHECKING:
     from runtime.sim.fastening_io import FasteningIO
@@ -71,6 +72,16 @@ def begin(ex, kind: str, prim) -> Start:
     s.io.retarget()
     speed = getattr(prim, "speed_mm_s", 0.0) or 0.0
     return Start(s, s.io, s.io.spec, deadline(ex, prim.timeout_s), max(speed * ex.cell.cycle_s, 1e-4))
+
+
+def gain_scale(ex) -> float:
+    """What an admittance gain per cycle is scaled by at this loop. The verbs' gains g (mm/N a cycle)
+    were tuned where the host's reading is at most one cycle old (the FS6-120A at 240 Hz, the SIR-1's
+    paced 18.6 Hz); a reading that lags by L acts as L/dt cycles of delay, and an integrating loop with
+    g·k·L/dt past ~π/2 rings (on the UR5e, 0.5 per 2 ms cycle on its 26 ms lag lifted the bolt 1 mm off
+    the mouth and slammed it back, 125 N past the sensor's 50 N range). Cut by dt/L, g·k·L/dt stays
+    what it was tuned at."""
+    return min(1.0, ex.cell.cycle_s / reading_lag_s(ex.model.sensor))
 
 
 def deadline(ex, timeout_s: float) -> float:

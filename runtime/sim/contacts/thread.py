@@ -147,9 +147,10 @@ class ThreadSpec:
         """The torque's rise per degree past seating (the clamp-angle slope, ISO 16047's lever)."""
         return self.torque_nm(self.clamp_n(1.0))
 
-    def seat_rise_deg(self, torque_stop_nm: float) -> float:
-        """The angle from snug (SNUG of the stop) to `torque_stop_nm` past seating."""
-        return (1.0 - SNUG) * torque_stop_nm / self.seat_slope_nm_deg
+    def seat_rise_deg(self, torque_stop_nm: float, snug_nm: float | None = None) -> float:
+        """The angle from snug (`snug_nm`, default SNUG of the stop) to `torque_stop_nm` past seating."""
+        snug = SNUG * torque_stop_nm if snug_nm is None else snug_nm
+        return max(0.0, torque_stop_nm - snug) / self.seat_slope_nm_deg
 
 
 def thread_from_cell(bolt, bolt_side, hole, slip_torque_nm: float, tilt_deg: float = 0.0) -> ThreadSpec:
