@@ -126,6 +126,7 @@ class TrialOutcome:
     realised: dict = field(default_factory=dict)   # the error the trial really started from
     max_axial_speed_mm_s: float = math.nan         # commanded, in contact
     max_lateral_speed_mm_s: float = math.nan
+    peak_axis_torque_nm: float = math.nan          # a fastening verb's torque about its axis (peak_torque_nm: |M|)
 
 
 @dataclass(frozen=True)

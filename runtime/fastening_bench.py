@@ -71,10 +71,27 @@ def run_trial(task) -> B.TrialOutcome:
                                   time.perf_counter() - t0, detail=f"{type(exc).__name__}: {exc}",
                                   offset_mm=spec.offset_mm, tilt_deg=spec.tilt_deg)
     r = run.result
+    moment, axis = peak_torques(run.records)
     return B.TrialOutcome(f.verb, spec.index, r.ok, None if r.ok else (r.failure or r.robstate), r.time_s,
-                          math.nan if r.depth_mm is None else r.depth_mm, r.peak_force_n, r.peak_torque_nm,
+                          math.nan if r.depth_mm is None else r.depth_mm, r.peak_force_n, moment,
                           time.perf_counter() - t0, detail=r.detail, offset_mm=spec.offset_mm,
-                          tilt_deg=spec.tilt_deg, realised=run.realised)
+                          tilt_deg=spec.tilt_deg, realised=run.realised, peak_axis_torque_nm=axis)
+
+
+def peak_torques(records) -> tuple[float, float]:
+    """(the peak |M| at the sensor, what the cell's torque_limit bounds; the peak torque about the side's
+    axis, the verb's signature) over a trial's cycles. The executor's one peak takes |M| in the guarded
+    contact and the axis torque in the fastening cycles: two quantities, reported apart."""
+    moment, axis = 0.0, 0.0
+    for c in records:
+        if c.get("event") != "cycle":
+            continue
+        if "sensor_m_nm" in c:                       # a fastening cycle: its wrench is in the side's frame
+            moment = max(moment, c["sensor_m_nm"])
+            axis = max(axis, abs(c["axis_torque_nm"]))
+        else:                                        # the sensor's reading, moments about its origin
+            moment = max(moment, math.hypot(*c["wrench"][3:]))
+    return moment, axis
 
 
 def run_trials(f: FasteningTrialFactory, trials: int, seed: int, lateral_mm: float = 1.0, tilt_deg: float = 1.0,
@@ -97,13 +114,20 @@ def run_trials(f: FasteningTrialFactory, trials: int, seed: int, lateral_mm: flo
                          tuple(outcomes), time.perf_counter() - t0, cond)
 
 
-def p99_peak_torque_nm(report: B.BenchReport) -> float:
+def p99_sensor_moment_nm(report: B.BenchReport) -> float:
+    """p99 of the trials' peak |M| at the sensor (what torque_limit bounds)."""
     return B.percentile([o.peak_torque_nm for o in report.outcomes], 99)
+
+
+def p99_axis_torque_nm(report: B.BenchReport) -> float:
+    """p99 of the trials' peak torque about the side's axis (the thread's, the bayonet's stop)."""
+    return B.percentile([o.peak_axis_torque_nm for o in report.outcomes], 99)
 
 
 def format_report(report: B.BenchReport) -> str:
     """The insertion bench's table where its columns apply (no strategies, no commanded speeds in
-    contact), with the peak torque for a verb whose signature is a torque."""
+    contact), with the peak torque about the axis for a verb whose signature is a torque, and |M| at
+    the sensor beside it."""
     s = report.stats[0]
     torque = s.strategy in TORQUE_VERBS
     lines = [f"{report.trials} trials, seed {report.seed}, lateral ±{report.lateral_mm:g} mm, "
@@ -114,10 +138,11 @@ def format_report(report: B.BenchReport) -> str:
         lines.append("realised error: " + ", ".join(
             f"{k} [{v['min']:+.3f}, {v['max']:+.3f}] σ {v['std']:.3f}" for k, v in real.items()))
     lines.append(f"{'verb':<12} {'success':>8} {'95% CI':>15} {'median s':>9} {'p95 s':>7} {'p99 |F| N':>10}"
-                 + (f" {'p99 |T| N·m':>11}" if torque else "") + f" {'RTF':>6}")
+                 + f" {'p99 |M| N·m':>11}" + (f" {'p99 T N·m':>9}" if torque else "") + f" {'RTF':>6}")
     lines.append(f"{s.strategy:<12} {100 * s.success_rate:7.1f}% [{100 * s.ci_low:5.1f}, {100 * s.ci_high:5.1f}]% "
                  f"{s.median_time_s:9.2f} {s.p95_time_s:7.2f} {s.p99_peak_force_n:10.1f}"
-                 + (f" {p99_peak_torque_nm(report):11.3f}" if torque else "") + f" {s.real_time_factor:6.1f}")
+                 + f" {p99_sensor_moment_nm(report):11.3f}"
+                 + (f" {p99_axis_torque_nm(report):9.3f}" if torque else "") + f" {s.real_time_factor:6.1f}")
     if s.failures:
         lines.append(f"  {s.strategy} failures: " + ", ".join(f"{k} {v}" for k, v in s.failures.items()))
     return "\n".join(lines)

@@ -87,13 +87,15 @@ def to_json(report, file: str, step, verb: str, sides: tuple) -> dict:
         "result": {"trials": s.trials, "successes": s.successes, "success_rate": num(s.success_rate),
                    "ci95": [num(s.ci_low), num(s.ci_high)], "median_time_s": num(s.median_time_s),
                    "p95_time_s": num(s.p95_time_s), "p99_peak_force_n": num(s.p99_peak_force_n),
-                   "p99_peak_torque_nm": num(FB.p99_peak_torque_nm(report)), "failures": s.failures,
+                   "p99_peak_moment_nm": num(FB.p99_sensor_moment_nm(report)),
+                   "p99_peak_axis_torque_nm": num(FB.p99_axis_torque_nm(report)), "failures": s.failures,
                    "rtf": num(s.real_time_factor), "sim_s": num(s.sim_s), "wall_worker_s": num(s.wall_s)},
         "rtf": num(s.real_time_factor), "wall_s": round(report.wall_s, 2),
         **conditions_json(report),
         "trials_detail": [{"index": o.index, "ok": o.ok, "failure": o.failure, "time_s": num(o.time_s),
                            "depth_mm": num(o.depth_mm), "peak_force_n": num(o.peak_force_n),
-                           "peak_torque_nm": num(o.peak_torque_nm), "detail": o.detail,
+                           "peak_moment_nm": num(o.peak_torque_nm), "peak_axis_torque_nm": num(o.peak_axis_torque_nm),
+                           "detail": o.detail,
                            "realised": {k: num(v) for k, v in o.realised.items()}}
                           for o in report.outcomes],
     }

@@ -46,8 +46,9 @@ def test_a_short_screw_reports_its_torque_and_never_turns_beyond_torqthr(tmp_pat
     assert code == 0, err
     head = next(x for x in out.splitlines() if x.startswith("verb"))
     row = next(x for x in out.splitlines() if x.startswith("SCREW")).split()
-    assert "p99 |T| N·m" in head and row[0] == "SCREW", out
+    assert "p99 |M| N·m" in head and "p99 T N·m" in head and row[0] == "SCREW", out
     assert 0.1 < float(row[-2]) <= 0.8 * 1.15                        # it turned against the thread, never past TORQTHR
+    assert float(row[-3]) > float(row[-2])        # |M| at the sensor: the bolt's torque and the push 68 mm off its axis
     fails = out.split("SCREW failures:")[1].split() if "SCREW failures:" in out else []
     assert row[1] == "100.0%" or fails[0] in ("cross_thread", "no_engagement", "grasp_slip", "torque_limit"), out
 

@@ -52,7 +52,8 @@ def cycle(ex, s: Session, phase: str, **extra) -> np.ndarray:
     w = io.wrench()
     ex._peak(float(np.linalg.norm(w[:3])), abs(float(w[5])))
     ex._cycle(phase, w, depth=round(io.depth_mm(), 4), axial_n=round(-float(w[2]), 3),
-              axis_torque_nm=round(-float(w[5]), 4), turn_deg=round(io.turn_deg(), 3), model=io.state(), **extra)
+              axis_torque_nm=round(-float(w[5]), 4), sensor_m_nm=round(io.sensor_moment_nm(), 4),
+              turn_deg=round(io.turn_deg(), 3), model=io.state(), **extra)
     return w
 
 
