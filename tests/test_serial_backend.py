@@ -146,6 +146,27 @@ def test_refuses_what_the_simulator_refuses_and_the_fastening_verbs():
                                                                           timeout_s=1.0, depth_mm=1.0))
 
 
+def test_a_twist_is_refused_with_why_the_roll_steps_cannot_carry_it():
+    # the SIR-1's roll moves in 0.9° steps; PUSH_TWIST's torque-bounded final twist is a third of one a
+    # cycle: the refusal says so (not a twist rounded to steps without its torque bound), its figures
+    # those of the robot model and the verb
+    import math
+
+    from runtime.control.loop_rate import loop_rate
+    from runtime.robots.sir1_robot import default_robot
+    from runtime.verbs.push_twist import FINAL_DPS
+    robot = default_robot()
+    step = next(m.step_deg for m in robot.model.motors if m.letter == "R")
+    k = robot.body.servo_stiffness_nm_rad.values[-1]
+    why = SerialBackend.__new__(SerialBackend).unsupported(
+        P.Twist(line=1, obj="CAP1", angle_deg=30.0, push_force_n=10.0, torque_limit_nm=0.5, timeout_s=1.0))
+    assert "PUSH_TWIST's twist" in why
+    paced = loop_rate(9600, 9600)["paced_hz"]                      # the thesis cell's lines
+    assert f"whole {step:g}° motor steps" in why and f"{k:g} N·m/rad" in why
+    assert f"{k * math.radians(step):.1f} N·m through the roll servo" in why
+    assert f"{FINAL_DPS:g}°/s" in why and f"{FINAL_DPS / paced:.2f}° a cycle" in why and f"{paced:.1f} Hz" in why
+
+
 # ------------------------------------------------------------------ motion
 
 

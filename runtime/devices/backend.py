@@ -139,7 +139,12 @@ class SerialBackend(Backend):
     # FORCE_FIT, PEG_RETAIN, the press fits in refusal()), which the simulator runs on its contact models
     # (runtime/sim/contacts/mount.py).
     NOT_EXECUTABLE = {
-        P.Twist: "twisting a bayonet is not implemented on the serial cell yet",
+        # (tests/test_serial_backend.py checks these figures against sir1.toml and runtime/verbs/push_twist.py)
+        P.Twist: ("twisting a bayonet is not implemented on the serial cell yet, and its protocol cannot send "
+                  "PUSH_TWIST's twist as the simulator turns it: the wrist roll moves in whole 0.9° motor steps, "
+                  "the torque-bounded final twist 0.32° a cycle (6°/s at the paced 18.6 Hz); one roll step "
+                  "against the slot's end wall is 1.6 N·m through the roll servo (100 N·m/rad), past a "
+                  "TORQTHR below it, so rounding to steps cannot keep the twist's torque bound"),
         P.Screw: "screwing is not implemented on the serial cell yet",
         P.Flip: "the cell has no flip station yet",
     }
