@@ -144,6 +144,9 @@ def run(ex, prim, r) -> None:
         common.fail(ex, s, "no_torque", f"{n['turned'] / 360:.2f} turns to {io.depth_mm():.2f} mm without "
                     f"TORQTHR {prim.torque_nm:g} N·m (peak {n['peak']:.3f} N·m)")
     common.unload(ex, s)
+    # the depth the next stroke carries on from: relaxed, as it regrasps (taken under the push, each
+    # regrasp added the grasp's deflection under it: 0.33 mm over the UR5e's 12 strokes at 15 N)
+    n["depth"] = io.depth_mm()
 
 
 def snug_nm(ex, torque_nm: float) -> float:
