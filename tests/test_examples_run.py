@@ -28,11 +28,7 @@ UR5E_REFUSED = [
      "FORCETHR of 3 N is below the sensor's force resolution (3.5 N)"),
 ]
 # runs that fail today (seed 0, the cells' real sensors), with what was seen; strict: a fix shows
-KNOWN_FAILING = {
-    # seen on the merged main and on both branches it came from (so before this stop's changes): the
-    # guarded approach's reading goes past the UR5e sensor's range, peak 26.7 N / 1.797 N·m in the cycles
-    ("screw", "ur5e"): "MATFAIL force_limit at line 3: the UR5e sensor reads beyond its range",
-}
+KNOWN_FAILING: dict[tuple[str, str], str] = {}   # none today
 FAST = {"rmv_loc_pin"}           # runs in the default suite on both cells (~12 s of CPU each)
 
 
