@@ -126,7 +126,9 @@ class TrialOutcome:
     realised: dict = field(default_factory=dict)   # the error the trial really started from
     max_axial_speed_mm_s: float = math.nan         # commanded, in contact
     max_lateral_speed_mm_s: float = math.nan
-    peak_axis_torque_nm: float = math.nan          # a fastening verb's torque about its axis (peak_torque_nm: |M|)
+    # a fastening verb's torque about its axis (peak_torque_nm is |M| at the sensor); None for an insertion.
+    # Not NaN: two equal trials must compare equal (NaN != NaN), and JSON has no NaN.
+    peak_axis_torque_nm: float | None = None
 
 
 @dataclass(frozen=True)

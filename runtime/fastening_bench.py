@@ -121,7 +121,7 @@ def p99_sensor_moment_nm(report: B.BenchReport) -> float:
 
 def p99_axis_torque_nm(report: B.BenchReport) -> float:
     """p99 of the trials' peak torque about the side's axis (the thread's, the bayonet's stop)."""
-    return B.percentile([o.peak_axis_torque_nm for o in report.outcomes], 99)
+    return B.percentile([o.peak_axis_torque_nm for o in report.outcomes if o.peak_axis_torque_nm is not None], 99)
 
 
 def format_report(report: B.BenchReport) -> str:

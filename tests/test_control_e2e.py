@@ -65,4 +65,6 @@ def test_it_is_the_tilt_alignment_that_gets_the_two_degree_peg_in():
     from runtime.control.admittance import AdmittanceGains, AdmittanceInsert
     io = QuasiStaticPegHole(tilt_deg=(0.0, 2.0))
     r = AdmittanceInsert(AdmittanceGains(max_tilt_deg=0.0)).run(io, P)
-    assert r.failure == "wedge" and io.true_depth_mm() < 3.0
+    # without it the peg stays out; it gives up as wedged after 40 reliefs without progress, so the
+    # plan's timeout may end it first
+    assert not r.ok and r.failure in ("wedge", "timeout") and io.true_depth_mm() < 3.0
